@@ -1,0 +1,203 @@
+"""The model's parameters: one frozen, validated dataclass with the paper's values as defaults.
+
+Table 1 (target decision), Table 2 (energy saving) and Sec. 5.1 (batteries) give the numbers.
+Fields marked [fix] or [recon] are the readings of ``docs/model.md`` (MODEL.md): the paper
+contradicts itself there, or defers to papers we do not have; each is an option so that a
+user holding the original papers can switch it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ccpp_env.planning.fleet import AMTDS, AMTDS_ESC, PlanParams
+from ccpp_env.planning.paths import GPG, SHORTEST
+from ccpp_env.planning.strategies import BNPS, PGS, RS, R
+
+#: Strategy names of ``run_trial`` and the CLI, and their controller codes.
+STRATEGIES = {"r": R, "pgs": PGS, "rs": RS, "bnps": BNPS, "amtds": AMTDS, "amtds-esc": AMTDS_ESC}
+#: Behaviour regimes: no energy saving, Return, Wait, and Return (docking) plus Wait.
+REGIMES = ("usual", "return", "wait", "both")
+RETURN_MODES = ("charge", "dock")
+INITIAL_BATTERIES = ("full", "staggered")
+RS_RULES = ("farthest", "nearest")
+PATH_RULES = {"gpg": GPG, "shortest": SHORTEST}
+REQUIREMENT_SCALES = ("total", "per_node")
+CONTRIBUTION_TICKS = ("moving", "all")
+
+
+def _choice(name: str, value: Any, allowed: Any) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name}={value!r} is not valid; choose one of {', '.join(allowed)}")
+
+
+def _positive(name: str, value: float, *, integer: bool = False, zero_ok: bool = False) -> None:
+    kind = "an integer" if integer else "a number"
+    bad_type = not isinstance(value, int) if integer else not isinstance(value, (int, float))
+    if isinstance(value, bool) or bad_type or not math.isfinite(value):
+        raise ValueError(f"{name}={value!r} is not valid; it must be {kind}")
+    if value < 0 or (value == 0 and not zero_ok):
+        bound = ">= 0" if zero_ok else "> 0"
+        raise ValueError(f"{name}={value!r} is not valid; it must be {bound}")
+
+
+def _unit(name: str, value: float) -> None:
+    _positive(name, value, zero_ok=True)
+    if value > 1:
+        raise ValueError(f"{name}={value!r} is not valid; it must lie in [0, 1]")
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Parameters of the CCPP model and the paper's agents; defaults are the paper's.
+
+    Override with keyword arguments or ``dataclasses.replace``; every value is validated on
+    construction and a bad one raises ``ValueError`` naming the field.
+    """
+
+    strategy: str = "amtds-esc"
+    """Target decision: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``."""
+    regime: str = "usual"
+    """Energy saving: ``usual`` (none), ``return``, ``wait`` or ``both`` (Return docking + Wait)."""
+    n_agents: int = 20
+    """|A|, the number of agents (Sec. 5.1: 20)."""
+    b_max: float = 2700.0
+    """B_max, battery capacity (Sec. 5.1)."""
+    b_cons: float = 3.0
+    """B_cons, battery used per tick of moving, eq. (3)."""
+    k_charge: float = 1.0
+    """k_charge, ticks of charging per unit of battery, eq. (4)."""
+    initial_battery: str = "full"
+    """[recon] ``full``: all agents start full; ``staggered``: agent i starts at B_max (n-i)/n."""
+    n_g: int = 5
+    """N_g, size of the PGS candidate set (Table 1)."""
+    n_rep: int = 100
+    """N_rep, nodes sampled by RS (Table 1)."""
+    bnps_alpha: float = 0.1
+    """alpha, learning rate of the BNPS threshold (Table 1)."""
+    d_th: int = 15
+    """d_th, radius of the BNPS neighbourhood (Table 1)."""
+    epsilon: float = 0.05
+    """epsilon of AMTDS's epsilon-greedy choice (Table 1)."""
+    q_alpha: float = 0.1
+    """alpha, learning rate of Q(s) in eq. (15) (Table 1)."""
+    q_init: float = 0.0
+    """[recon] Q(s) at the start."""
+    n_range: int = 100
+    """N_range, visited nodes sampled by the requirement estimate, eq. (9) (Table 2)."""
+    d_req: float | None = None
+    """D_req^{e,20}, the requirement (Table 2); None takes the map's own value."""
+    t_s: int = 20
+    """T_s, short window of eq. (10) (Table 2)."""
+    t_l: int = 50
+    """T_l, long window of eq. (10) (Table 2)."""
+    t_check: int = 100
+    """T_check, ticks of moving between Return checks; also the docking period (Table 2)."""
+    k_return: float = 1.0 / 3.0
+    """k_return, Return only when b < k_return B_max (Table 2)."""
+    t_wait: int = 20
+    """T_wait, ticks of one Wait (Table 2)."""
+    return_mode: str = "charge"
+    """[recon] after a Return: ``charge`` to full and resume, or ``dock`` (charge, then rest)."""
+    rs_rule: str = "farthest"
+    """[fix] RS takes the ``farthest`` sample (the text) or the ``nearest`` (eq. 6 as printed)."""
+    rs_include_self: bool = False
+    """[recon] whether RS sums the distance to the deciding agent itself."""
+    path_rule: str = "gpg"
+    """[recon] ``gpg``: dirtiest shortest-path neighbour; ``shortest``: any shortest path."""
+    requirement_scale: str = "total"
+    """[fix] ``total``: met when |V| EV < D_req; ``per_node``: EV < D_req as printed."""
+    contribution_ticks: str = "moving"
+    """[fix] U_s, U_l count the agent's last ``moving`` ticks or ``all`` its last ticks."""
+    update_on_forced: bool = False
+    """[recon] whether a trip ended by the battery check or a Return still updates Q."""
+    min_visited: int | None = None
+    """[recon] distinct nodes an agent visits before any energy saving; None means N_range."""
+    max_rest: int | None = None
+    """Cap on continuous resting in ticks (None: no cap, as in the paper)."""
+    window: int = 100
+    """Ticks per measurement window t_e - t_s of eqs. (7)-(8) (Sec. 5.1: 100)."""
+
+    def __post_init__(self) -> None:
+        _choice("strategy", self.strategy, STRATEGIES)
+        _choice("regime", self.regime, REGIMES)
+        _choice("return_mode", self.return_mode, RETURN_MODES)
+        _choice("initial_battery", self.initial_battery, INITIAL_BATTERIES)
+        _choice("rs_rule", self.rs_rule, RS_RULES)
+        _choice("path_rule", self.path_rule, PATH_RULES)
+        _choice("requirement_scale", self.requirement_scale, REQUIREMENT_SCALES)
+        _choice("contribution_ticks", self.contribution_ticks, CONTRIBUTION_TICKS)
+        for name in ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l"):
+            _positive(name, getattr(self, name), integer=True)
+        for name in ("t_check", "t_wait", "window"):
+            _positive(name, getattr(self, name), integer=True)
+        for name in ("b_max", "b_cons", "k_charge"):
+            _positive(name, getattr(self, name))
+        for name in ("bnps_alpha", "epsilon", "q_alpha", "k_return"):
+            _unit(name, getattr(self, name))
+        if not isinstance(self.q_init, (int, float)) or not math.isfinite(self.q_init):
+            raise ValueError(f"q_init={self.q_init!r} is not valid; it must be a finite number")
+        if self.d_req is not None:
+            _positive("d_req", self.d_req)
+        if self.min_visited is not None:
+            _positive("min_visited", self.min_visited, integer=True, zero_ok=True)
+        if self.max_rest is not None:
+            _positive("max_rest", self.max_rest, integer=True, zero_ok=True)
+        if self.t_s >= self.t_l:
+            raise ValueError(f"t_s={self.t_s} must be smaller than t_l={self.t_l} (eq. 10)")
+        for name in ("rs_include_self", "update_on_forced"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name}={getattr(self, name)!r} is not valid; use True or False")
+
+    @property
+    def saves_energy(self) -> bool:
+        """Whether the regime uses requirement estimation (needs a D_req)."""
+        return self.regime != "usual"
+
+    @classmethod
+    def from_options(cls, **options: Any) -> ModelConfig:
+        """Build a config from keyword options; an unknown keyword raises ``TypeError``."""
+        fields = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(options) - fields)
+        if unknown:
+            raise TypeError(
+                f"unknown model option(s) {', '.join(unknown)}; valid options: "
+                f"{', '.join(sorted(fields))}"
+            )
+        return cls(**options)
+
+    def plan_params(self, d_req: float | None) -> PlanParams:
+        """The planners' scalar parameters, with ``d_req`` the requirement in force."""
+        min_visited = self.n_range if self.min_visited is None else self.min_visited
+        return PlanParams(
+            controller=STRATEGIES[self.strategy],
+            n_g=self.n_g,
+            n_rep=self.n_rep,
+            rs_farthest=self.rs_rule == "farthest",
+            rs_include_self=self.rs_include_self,
+            bnps_alpha=float(self.bnps_alpha),
+            d_th=self.d_th,
+            epsilon=float(self.epsilon),
+            q_alpha=float(self.q_alpha),
+            update_on_forced=self.update_on_forced,
+            path_rule=PATH_RULES[self.path_rule],
+            use_return=self.regime in ("return", "both"),
+            use_wait=self.regime in ("wait", "both"),
+            dock=self.regime == "both" or self.return_mode == "dock",
+            n_range=self.n_range,
+            min_visited=min_visited,
+            d_req=float(d_req) if d_req is not None else math.inf,
+            scale_to_total=self.requirement_scale == "total",
+            t_s=self.t_s,
+            t_l=self.t_l,
+            moving_ticks_only=self.contribution_ticks == "moving",
+            t_check=self.t_check,
+            k_return=float(self.k_return),
+            t_wait=self.t_wait,
+            max_rest=-1 if self.max_rest is None else self.max_rest,
+            b_max=float(self.b_max),
+            b_cons=float(self.b_cons),
+        )

@@ -1,0 +1,116 @@
+"""The patrolled graph G = (V, E): nodes, unit edges and shortest-path distances (Sec. 3.1).
+
+Nodes are the floor cells of a grid map in row-major order. Moves are 4-neighbour. On an open
+rectangular grid the shortest-path distance is the Manhattan distance; where walls exist a
+breadth-first-search table holds every pairwise distance.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ccpp_env.core.jit import inline_kernel, kernel
+
+#: Neighbour slots, in this order: north (row - 1), south, west (col - 1), east.
+NEIGHBOUR_OFFSETS = ((-1, 0), (1, 0), (0, -1), (0, 1))
+
+#: Largest walled map whose distance table is built (int16 distances, m * m * 2 bytes).
+MAX_TABLE_NODES = 32_000
+
+
+class Graph(NamedTuple):
+    """Immutable graph arrays shared by the simulator and the planners.
+
+    Attributes:
+        rc: (m, 2) int64 row and column of each node.
+        node_index: (H, W) int64 node index of each cell, -1 on walls.
+        neighbours: (m, 4) int64 neighbour node per slot of ``NEIGHBOUR_OFFSETS``, -1 if none.
+        p: (m,) float64 P_v, the probability that a piece of dirt appears on v in a tick.
+        p_grid: (H, W) float64 P_v of each cell, 0 on walls (for scans by coordinates).
+        base: node index of the charging base v_base.
+        open_grid: True when d(u, v) is the Manhattan distance (no walls).
+        dist: (m, m) int16 distance table when ``open_grid`` is False, else shape (0, 0).
+    """
+
+    rc: np.ndarray
+    node_index: np.ndarray
+    neighbours: np.ndarray
+    p: np.ndarray
+    p_grid: np.ndarray
+    base: int
+    open_grid: bool
+    dist: np.ndarray
+
+
+@inline_kernel
+def distance(graph: Graph, a: int, b: int) -> int:
+    """Return d(a, b), the length of a shortest path between nodes a and b."""
+    if graph.open_grid:
+        return abs(graph.rc[a, 0] - graph.rc[b, 0]) + abs(graph.rc[a, 1] - graph.rc[b, 1])
+    return int(graph.dist[a, b])
+
+
+@kernel
+def _bfs_table(neighbours: np.ndarray) -> np.ndarray:
+    m = neighbours.shape[0]
+    table = np.full((m, m), -1, dtype=np.int16)
+    queue = np.empty(m, dtype=np.int64)
+    for source in range(m):
+        row = table[source]
+        row[source] = 0
+        queue[0] = source
+        head, tail = 0, 1
+        while head < tail:
+            u = queue[head]
+            head += 1
+            for k in range(4):
+                w = neighbours[u, k]
+                if w >= 0 and row[w] < 0:
+                    row[w] = row[u] + 1
+                    queue[tail] = w
+                    tail += 1
+    return table
+
+
+def build_graph(floor: np.ndarray, p_grid: np.ndarray, base_rc: tuple[int, int]) -> Graph:
+    """Build the graph of a grid map.
+
+    Args:
+        floor: (H, W) bool, True where a node exists.
+        p_grid: (H, W) float64 P_v of each cell (ignored on walls).
+        base_rc: (row, col) of the charging base.
+
+    Returns:
+        The graph, with a distance table if the map has walls.
+
+    Raises:
+        ValueError: if the map has walls and more than ``MAX_TABLE_NODES`` nodes.
+    """
+    floor = np.asarray(floor, dtype=bool)
+    height, width = floor.shape
+    node_index = np.full((height, width), -1, dtype=np.int64)
+    rc = np.argwhere(floor).astype(np.int64)
+    node_index[rc[:, 0], rc[:, 1]] = np.arange(len(rc))
+    neighbours = np.full((len(rc), 4), -1, dtype=np.int64)
+    for k, (dr, dc) in enumerate(NEIGHBOUR_OFFSETS):
+        r, c = rc[:, 0] + dr, rc[:, 1] + dc
+        inside = (r >= 0) & (r < height) & (c >= 0) & (c < width)
+        neighbours[inside, k] = node_index[r[inside], c[inside]]
+    open_grid = bool(floor.all())
+    if open_grid:
+        dist = np.zeros((0, 0), dtype=np.int16)
+    else:
+        if len(rc) > MAX_TABLE_NODES:
+            raise ValueError(
+                f"map has walls and {len(rc)} nodes; walled maps may have at most "
+                f"{MAX_TABLE_NODES} nodes (the distance table takes m*m*2 bytes)"
+            )
+        dist = _bfs_table(neighbours)
+    p_cells = np.where(floor, np.asarray(p_grid, dtype=np.float64), 0.0)
+    p = np.ascontiguousarray(p_cells[rc[:, 0], rc[:, 1]])
+    base = int(node_index[base_rc[0], base_rc[1]])
+    for array in (rc, node_index, neighbours, p, p_cells, dist):
+        array.flags.writeable = False
+    return Graph(rc, node_index, neighbours, p, p_cells, base, open_grid, dist)

@@ -1,0 +1,86 @@
+"""Path generation GPG and the battery check (Sec. 3.3.2).
+
+GPG [recon, parameter-free like Table 1]: each tick the agent steps to the neighbour that stays
+on a shortest path to its target (d decreases by 1) with the largest EL_t, ties at random. The
+trip stays shortest and the agent "drops by" dirtier nodes on the way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ccpp_env.core.graph import Graph, distance
+from ccpp_env.core.jit import inline_kernel, kernel
+from ccpp_env.planning.strategies import expected_dirt
+
+# Path rules (option ``path_rule``).
+GPG = 0  #: the dirtiest shortest-path neighbour (default)
+SHORTEST = 1  #: a uniformly random shortest-path neighbour (plain shortest paths)
+
+
+@inline_kernel
+def next_step(
+    graph: Graph,
+    t_visit: np.ndarray,
+    t: int,
+    pos: int,
+    target: int,
+    rule: int,
+    rng: np.random.Generator,
+) -> int:
+    """The node agent steps to from ``pos`` towards ``target`` (``pos`` if already there).
+
+    EL is read with visit times up to t - 1: all agents plan before any of them moves.
+    """
+    d_here = distance(graph, pos, target)
+    if d_here == 0:
+        return pos
+    choice, best, ties = pos, -1.0, 0
+    for k in range(4):
+        u = graph.neighbours[pos, k]
+        if u < 0 or distance(graph, u, target) != d_here - 1:
+            continue
+        el = expected_dirt(graph.p[u], t, t_visit[u]) if rule == GPG else 0.0
+        if el > best:
+            choice, best, ties = u, el, 1
+        elif el == best:
+            ties += 1
+            if rng.random() * ties < 1.0:
+                choice = u
+    return choice
+
+
+@kernel
+def planned_path_dirt(
+    graph: Graph, t_visit: np.ndarray, t_c: int, pos: int, target: int, rule: int
+) -> float:
+    """U_f, eq. (11): mean EL_t(v^i(t)) over t_c < t <= t_f along the planned path.
+
+    The path is GPG's with ties broken by neighbour order (no randomness is spent on a plan),
+    and EL is evaluated at the future tick each node would be reached.
+    """
+    d_total = distance(graph, pos, target)
+    if d_total == 0:
+        return 0.0
+    total = 0.0
+    v = pos
+    for step in range(1, d_total + 1):
+        d_here = distance(graph, v, target)
+        choice, best = -1, -1.0
+        for k in range(4):
+            u = graph.neighbours[v, k]
+            if u < 0 or distance(graph, u, target) != d_here - 1:
+                continue
+            el = expected_dirt(graph.p[u], t_c + step, t_visit[u]) if rule == GPG else 0.0
+            if el > best:
+                choice, best = u, el
+        v = choice
+        total += expected_dirt(graph.p[v], t_c + step, t_visit[v])
+    return total / d_total
+
+
+@inline_kernel
+def can_reach(graph: Graph, b: float, b_cons: float, pos: int, target: int) -> bool:
+    """Battery check before every path: b >= B_cons (d(v, v_tar) + d(v_tar, v_base)) [recon]."""
+    need = distance(graph, pos, target) + distance(graph, target, graph.base)
+    return b >= b_cons * need

@@ -1,0 +1,221 @@
+"""``run_trial``: one seeded run of the paper's scripted agents, the package's public contract."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ccpp_env.config import STRATEGIES, ModelConfig
+from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
+from ccpp_env.maps import GridMap, get_map, parse_map
+from ccpp_env.planning import fleet as fleet_codes
+from ccpp_env.simulation import Simulation
+
+#: Target decision strategies in the order of the AMTDS Q-table and selection counts.
+TARGET_STRATEGIES = ("r", "pgs", "rs", "bnps")
+
+#: Ticks per jitted call when a progress bar is shown.
+_CHUNK = 10_000
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """The measures of one trial.
+
+    Attributes:
+        D: (windows,) D per window, eq. (7): mean total dirt sum_v L_t(v) over the window.
+        C: (windows,) C per window, eq. (8): mean fleet energy per tick over the window.
+        dirt_arrived: pieces of dirt that appeared during the trial.
+        dirt_vacuumed: pieces the agents cleaned.
+        dirt_remaining: pieces on the floor at the end (arrived = vacuumed + remaining).
+        energy: the fleet's total energy, sum over t and i of E_t(i).
+        selections: per target strategy (``r``, ``pgs``, ``rs``, ``bnps``), the trips whose
+            target it chose, summed over agents (for AMTDS: how often each was selected).
+        actions: fleet totals of ``trips``, ``forced_home``, ``returns``, ``waits``, ``docks``,
+            ``rest_ticks`` and ``charges``.
+        q: (n_agents, 4) final Q(s) of AMTDS (zeros for single strategies).
+        config: the model parameters used.
+        map_name: the map's name.
+        seed: the seed.
+        ticks: ticks played.
+        d_req: the requirement D_req in force (None for a map without one in the usual regime).
+        seconds: wall-clock time of the simulation.
+    """
+
+    D: np.ndarray
+    C: np.ndarray
+    dirt_arrived: int
+    dirt_vacuumed: int
+    dirt_remaining: int
+    energy: float
+    selections: Mapping[str, int]
+    actions: Mapping[str, int]
+    q: np.ndarray
+    config: ModelConfig
+    map_name: str
+    seed: int
+    ticks: int
+    d_req: float | None
+    seconds: float = field(compare=False)
+
+    @property
+    def D_mean(self) -> float:  # noqa: N802 - the paper's symbol
+        """Mean of D over all windows."""
+        return float(np.mean(self.D))
+
+    @property
+    def C_mean(self) -> float:  # noqa: N802 - the paper's symbol
+        """Mean of C over all windows."""
+        return float(np.mean(self.C))
+
+    def summary(self) -> str:
+        """A few human-readable lines."""
+        cfg = self.config
+        req = (
+            f" (D_req {self.d_req:g}, D/D_req {self.D_mean / self.d_req:.3f})" if self.d_req else ""
+        )
+        lines = [
+            f"map {self.map_name}  strategy {cfg.strategy}  regime {cfg.regime}"
+            + (f" ({cfg.return_mode})" if cfg.regime == "return" else "")
+            + f"  agents {cfg.n_agents}  ticks {self.ticks}  seed {self.seed}",
+            f"D mean {self.D_mean:.2f}{req}   C mean {self.C_mean:.3f} (theory 15 for 20 agents)",
+            f"dirt arrived {self.dirt_arrived}  vacuumed {self.dirt_vacuumed}  "
+            f"remaining {self.dirt_remaining}   energy {self.energy:.0f}",
+            "selections " + "  ".join(f"{k} {v}" for k, v in self.selections.items()),
+            "actions " + "  ".join(f"{k} {v}" for k, v in self.actions.items()),
+            f"simulated in {self.seconds:.2f} s",
+        ]
+        return "\n".join(lines)
+
+
+def resolve_map(
+    map_name: str | None = "b",
+    map_str: str | None = None,
+    map_options: Mapping[str, Any] | None = None,
+) -> GridMap:
+    """The map named ``map_name`` (``a``..``d``), or the ASCII map ``map_str`` if given."""
+    if map_str is not None:
+        if map_options:
+            raise ValueError("map_options apply to the paper maps, not to map_str")
+        return parse_map(map_str)
+    if map_name is None:
+        raise ValueError("map_name=None: give a map name (a, b, c, d) or map_str")
+    return get_map(map_name, **dict(map_options or {}))
+
+
+def _check_int(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= {minimum}")
+    return int(value)
+
+
+def run_trial(
+    map_name: str | None = "b",
+    strategy: str = "amtds-esc",
+    regime: str = "usual",
+    ticks: int = 500_000,
+    seed: int = 0,
+    n_agents: int = 20,
+    *,
+    map_str: str | None = None,
+    map_options: Mapping[str, Any] | None = None,
+    progress: bool = False,
+    **options: Any,
+) -> TrialResult:
+    """Run the paper's scripted agents for ``ticks`` ticks and measure D and C.
+
+    Args:
+        map_name: paper map ``a``, ``b``, ``c`` or ``d`` (ignored when ``map_str`` is given).
+        strategy: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``.
+        regime: ``usual``, ``return``, ``wait`` or ``both``.
+        ticks: ticks to simulate (> 0).
+        seed: seed of the trial's random generator (>= 0).
+        n_agents: number of agents (> 0).
+        map_str: an ASCII map (see ``ccpp_env.maps``) to use instead of a paper map.
+        map_options: layout options of the paper map (e.g. ``{"share": 0.5}`` for map a).
+        progress: show a progress bar (tqdm) on stderr.
+        **options: any other field of :class:`ccpp_env.config.ModelConfig`, e.g.
+            ``return_mode="dock"`` or ``d_req=500``.
+
+    Returns:
+        The trial's measures.
+
+    Raises:
+        ValueError: for an unknown map, strategy or regime, a bad map, or a bad value.
+        TypeError: for an unknown option.
+    """
+    ticks = _check_int("ticks", ticks, 1)
+    seed = _check_int("seed", seed, 0)
+    n_agents = _check_int("n_agents", n_agents, 1)
+    config = ModelConfig.from_options(
+        strategy=strategy, regime=regime, n_agents=n_agents, **options
+    )
+    grid_map = resolve_map(map_name, map_str, map_options)
+    sim = Simulation(grid_map, config, seed, capacity=math.ceil(ticks / config.window))
+    start = time.perf_counter()
+    if progress:
+        from tqdm import tqdm
+
+        with tqdm(total=ticks, unit="tick", unit_scale=True, desc="ccpp run") as bar:
+            done = 0
+            while done < ticks:
+                step = min(_CHUNK, ticks - done)
+                sim.run(step)
+                done += step
+                bar.update(step)
+    else:
+        sim.run(ticks)
+    sim.close()
+    seconds = time.perf_counter() - start
+    return _result(sim, grid_map, seed, seconds)
+
+
+def _result(sim: Simulation, grid_map: GridMap, seed: int, seconds: float) -> TrialResult:
+    fleet = sim.fleet
+    stats = fleet.stats.sum(axis=0)
+    action_columns = {
+        "trips": fleet_codes.STAT_TRIPS,
+        "forced_home": fleet_codes.STAT_FORCED_HOME,
+        "returns": fleet_codes.STAT_RETURNS,
+        "waits": fleet_codes.STAT_WAITS,
+        "docks": fleet_codes.STAT_DOCKS,
+        "rest_ticks": fleet_codes.STAT_REST_TICKS,
+        "charges": fleet_codes.STAT_CHARGES,
+    }
+    n_windows = int(sim.metrics.window[0]["n_closed"])
+    energy = float(sim.metrics.C[:n_windows] @ _window_lengths(sim, n_windows))
+    return TrialResult(
+        D=sim.metrics.D[:n_windows].copy(),
+        C=sim.metrics.C[:n_windows].copy(),
+        dirt_arrived=int(sim.dirt.counters[ARRIVED]),
+        dirt_vacuumed=int(sim.dirt.counters[VACUUMED]),
+        dirt_remaining=int(sim.dirt.counters[REMAINING]),
+        energy=energy,
+        selections=dict(
+            zip(TARGET_STRATEGIES, map(int, fleet.selections.sum(axis=0)), strict=True)
+        ),
+        actions={name: int(stats[col]) for name, col in action_columns.items()},
+        q=fleet.q.copy(),
+        config=sim.config,
+        map_name=grid_map.name,
+        seed=seed,
+        ticks=sim.t,
+        d_req=sim.d_req,
+        seconds=seconds,
+    )
+
+
+def _window_lengths(sim: Simulation, n_windows: int) -> np.ndarray:
+    window = sim.config.window
+    lengths = np.full(n_windows, float(window))
+    if n_windows and sim.t % window:
+        lengths[-1] = sim.t % window
+    return lengths
+
+
+__all__ = ["STRATEGIES", "TARGET_STRATEGIES", "TrialResult", "resolve_map", "run_trial"]
