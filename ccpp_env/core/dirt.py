@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ccpp_env.core.jit import inline_kernel
+from ccpp_env.core.jit import inline_kernel, record_dtype
 
 # Indices into DirtState.counters.
 ARRIVED = 0  #: pieces of dirt that appeared so far
@@ -25,7 +25,7 @@ VACUUMED = 1  #: pieces cleaned so far
 REMAINING = 2  #: pieces on the floor now, sum_v L_t(v)
 
 #: Per class of nodes with one P > 0: where its nodes and count table are, its next dirt tick.
-SOURCE_DTYPE = np.dtype(
+SOURCE_DTYPE = record_dtype(
     [
         ("p", np.float64),  # P_v of the class
         ("log_none", np.float64),  # log (1 - q) = n log(1 - p): no dirt in the class in a tick
@@ -34,8 +34,7 @@ SOURCE_DTYPE = np.dtype(
         ("cdf_start", np.int64),  # P(K <= k | K >= 1) is cdf[cdf_start + k - 1]
         ("cdf_len", np.int64),
         ("next_tick", np.int64),  # the next tick at which the class gains dirt
-    ],
-    align=True,
+    ]
 )
 
 #: Tail mass of the count distribution below which the table stops (double precision).

@@ -9,6 +9,7 @@ validate every divisor on construction, so no check is lost that could fire.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 #: Decorator for a compiled function of the core or the planners.
@@ -16,3 +17,12 @@ kernel = njit(cache=True, error_model="numpy", nogil=True)
 #: For small functions called in per-tick loops: LLVM inlines them into the caller, where the
 #: reference-count updates of the arrays they are given can be pruned.
 inline_kernel = njit(cache=True, error_model="numpy", nogil=True, forceinline=True)
+
+
+def record_dtype(fields: list[tuple[str, type]]) -> np.dtype:
+    """An aligned structured dtype whose elements are ``np.record``.
+
+    ``a[i].field`` then reads and writes the same way compiled and in plain Python
+    (``NUMBA_DISABLE_JIT=1``).
+    """
+    return np.dtype((np.record, fields), align=True)

@@ -6,10 +6,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ccpp_env.core.jit import inline_kernel
+from ccpp_env.core.jit import inline_kernel, record_dtype
 
 #: The open window: its length t_e - t_s, sums so far, ticks so far; windows closed.
-WINDOW_DTYPE = np.dtype(
+WINDOW_DTYPE = record_dtype(
     [
         ("length", np.int64),
         ("dirt_sum", np.int64),

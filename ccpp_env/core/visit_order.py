@@ -16,16 +16,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ccpp_env.core.jit import inline_kernel
+from ccpp_env.core.jit import inline_kernel, record_dtype
 
 NONE = -1
 
 #: Per node: its class, its index in the pool (-1 once it left), its list neighbours.
-NODE_DTYPE = np.dtype(
+NODE_DTYPE = record_dtype(
     [("node_class", np.int64), ("pool_pos", np.int64), ("prev", np.int64), ("next", np.int64)]
 )
 #: Per class: P, its pool segment, and the ends of its list (-1 when empty).
-CLASS_DTYPE = np.dtype(
+CLASS_DTYPE = record_dtype(
     [
         ("p", np.float64),
         ("pool_start", np.int64),

@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ccpp_env.core.dirt import DirtState, vacuum
-from ccpp_env.core.jit import inline_kernel
+from ccpp_env.core.jit import inline_kernel, record_dtype
 from ccpp_env.core.visit_order import VisitOrder, record_visit
 
 # What an agent does in a tick (the per-agent "kind" given to ``step_world``).
@@ -22,7 +22,7 @@ REST = 2  #: stay without cleaning and without energy (Wait, docking)
 
 
 #: Per agent: v^i(t), b^i(t), L_t(i) and E_t(i) of the last tick, distinct nodes visited.
-AGENT_DTYPE = np.dtype(
+AGENT_DTYPE = record_dtype(
     [
         ("position", np.int64),
         ("battery", np.float64),

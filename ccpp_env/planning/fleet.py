@@ -6,6 +6,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ccpp_env.core.jit import record_dtype
+
 # Controllers: a fixed target strategy (R, PGS, RS, BNPS = 0..3) or a meta-strategy.
 AMTDS = 4  #: Q-learning over the four strategies, reward dirt per tick ([2], [recon])
 AMTDS_ESC = 5  #: AMTDS/ESC, reward eq. (14): dirt per energy per tick
@@ -70,7 +72,7 @@ class PlanParams(NamedTuple):
 
 
 #: Per agent planner memory (see ``Fleet``).
-PLANNER_DTYPE = np.dtype(
+PLANNER_DTYPE = record_dtype(
     [
         ("mode", np.int64),  # TRAVEL, CHARGING, RESTING or DECIDE
         ("target", np.int64),  # v_tar^i of the current trip
