@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -23,7 +23,7 @@ TARGET_STRATEGIES = ("r", "pgs", "rs", "bnps")
 _CHUNK = 10_000
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TrialResult:
     """The measures of one trial.
 
@@ -62,6 +62,20 @@ class TrialResult:
     ticks: int
     d_req: float | None
     seconds: float = field(compare=False)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal measures, counts, Q values and settings (the wall-clock time aside)."""
+        if not isinstance(other, TrialResult):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            if isinstance(getattr(self, f.name), np.ndarray)
+            else getattr(self, f.name) == getattr(other, f.name)
+            for f in fields(self)
+            if f.compare
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # mutable arrays inside
 
     @property
     def D_mean(self) -> float:  # noqa: N802 - the paper's symbol

@@ -29,8 +29,8 @@ SOURCE_DTYPE = record_dtype(
     [
         ("p", np.float64),  # P_v of the class
         ("log_none", np.float64),  # log (1 - q) = n log(1 - p): no dirt in the class in a tick
-        ("start", np.int64),  # the class's nodes are class_nodes[start:start + size]
-        ("size", np.int64),
+        ("start", np.int64),  # the class's nodes are class_nodes[start:start + n_nodes]
+        ("n_nodes", np.int64),
         ("cdf_start", np.int64),  # P(K <= k | K >= 1) is cdf[cdf_start + k - 1]
         ("cdf_len", np.int64),
         ("next_tick", np.int64),  # the next tick at which the class gains dirt
@@ -105,7 +105,7 @@ def init_dirt(p: np.ndarray, rng: np.random.Generator, start_tick: int = 0) -> D
         source = sources[c]
         source["p"] = value
         source["log_none"] = len(nodes) * math.log1p(-value) if value < 1.0 else -np.inf
-        source["start"], source["size"] = start, len(nodes)
+        source["start"], source["n_nodes"] = start, len(nodes)
         source["cdf_start"], source["cdf_len"] = cdf_start, len(table)
         source["next_tick"] = start_tick + sample_gap(float(source["log_none"]), rng)
         class_nodes.append(nodes)
@@ -133,9 +133,9 @@ def arrive_dirt(dirt: DirtState, t: int, rng: np.random.Generator) -> int:
         k = 1
         while dirt.cdf[source.cdf_start + k - 1] <= u and k < source.cdf_len:
             k += 1
-        start, size = source.start, source.size
+        start, n_nodes = source.start, source.n_nodes
         for j in range(k):  # partial Fisher-Yates: k distinct uniform nodes of the class
-            r = j + int(rng.random() * (size - j))
+            r = j + int(rng.random() * (n_nodes - j))
             v = dirt.class_nodes[start + r]
             dirt.class_nodes[start + r] = dirt.class_nodes[start + j]
             dirt.class_nodes[start + j] = v

@@ -77,7 +77,7 @@ def choose_target(
     Args:
         strategy: R, PGS, RS or BNPS.
         i: the agent.
-        t: the tick.
+        t: the decision time: EL is EL_t (the planners call it with t - 1 for tick t).
         graph: the graph.
         rows: the graph's nodes by class and row (for BNPS).
         agents: ``World.agents``.
@@ -130,7 +130,7 @@ def wants_to_save(
     if not requirement_met(ev, graph.p.shape[0], params.d_req, params.scale_to_total):
         return False
     u_s, u_l = past_rates(fleet.recent[i], fleet.planners[i].recent_count, params.t_s, params.t_l)
-    u_f = planned_path_dirt(graph, world.t_visit, t - 1, agent.position, target, params.path_rule)
+    u_f = planned_path_dirt(graph, world.t_visit, t, agent.position, target, params.path_rule)
     return rng.random() < action_probability(importance(u_s, u_f, u_l))
 
 
@@ -193,11 +193,13 @@ def plan_fleet(
 ) -> None:
     """Plan tick t for every agent into ``kinds`` (MOVE/CHARGE/REST) and ``nodes`` (where).
 
-    All agents plan before any moves, from the state at the end of tick t - 1. Each agent's
+    All agents plan before any moves, at time t - 1: from the state at the end of tick t - 1,
+    with EL_{t-1} (so at the first decisions, time 0, every EL is 0). Each agent's
     state machine runs top to bottom: finish charging, finish resting, finish a trip, decide
     (with the Wait and docking checks), then move on (with the Return check).
     """
     agents, t_visit = world.agents, world.t_visit
+    now = t - 1
     b_max = params.b_max
     for i in range(agents.shape[0]):
         agent = agents[i]
@@ -241,7 +243,7 @@ def plan_fleet(
             else:
                 strategy = params.controller
             target = choose_target(
-                strategy, i, t, graph, rows, agents, t_visit, order, planner, params, rng
+                strategy, i, now, graph, rows, agents, t_visit, order, planner, params, rng
             )
             kind = PATROL
             if not can_reach(graph, agent.battery, params.b_cons, pos, target):
@@ -250,7 +252,7 @@ def plan_fleet(
             planner.pending = NO_CHECK
             if pending != NO_CHECK and target != pos:
                 length = params.t_wait if pending == WAIT_CHECK else params.t_check
-                if wants_to_save(i, t, target, graph, world, fleet, params, rng):
+                if wants_to_save(i, now, target, graph, world, fleet, params, rng):
                     if _start_rest(planner, fleet.stats, i, pending, length, params):
                         continue
             planner.rest_run = 0
@@ -276,7 +278,7 @@ def plan_fleet(
             while planner.next_check <= planner.moved_since_charge:
                 planner.next_check += params.t_check
             if agent.battery < params.k_return * b_max and wants_to_save(
-                i, t, planner.target, graph, world, fleet, params, rng
+                i, now, planner.target, graph, world, fleet, params, rng
             ):
                 fleet.stats[i, STAT_RETURNS] += 1
                 planner.target = graph.base
@@ -287,7 +289,7 @@ def plan_fleet(
                     kinds[i] = CHARGE
                     continue
         kinds[i] = MOVE
-        nodes[i] = next_step(graph, t_visit, t, pos, planner.target, params.path_rule, rng)
+        nodes[i] = next_step(graph, t_visit, now, pos, planner.target, params.path_rule, rng)
 
 
 @kernel

@@ -28,9 +28,9 @@ def next_step(
     rule: int,
     rng: np.random.Generator,
 ) -> int:
-    """The node agent steps to from ``pos`` towards ``target`` (``pos`` if already there).
+    """The node an agent steps to from ``pos`` towards ``target`` (``pos`` if already there).
 
-    EL is read with visit times up to t - 1: all agents plan before any of them moves.
+    EL is EL_t: the planners pass the decision time, t - 1 for tick t.
     """
     d_here = distance(graph, pos, target)
     if d_here == 0:

@@ -1,0 +1,76 @@
+"""Command-line options generated from a dataclass whose fields carry docstrings.
+
+Scripts describe their arguments once, as a dataclass ``Args`` with one docstring per field
+(CleanRL style); ``parse_args(Args)`` turns it into an argparse parser whose ``--help`` shows
+those docstrings and the defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import textwrap
+from collections.abc import Sequence
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """The docstring written under each field of dataclass ``cls``."""
+    source = textwrap.dedent(inspect.getsource(cls))
+    body = ast.parse(source).body[0]
+    assert isinstance(body, ast.ClassDef)
+    docs: dict[str, str] = {}
+    statements = body.body
+    for node, after in zip(statements, statements[1:], strict=False):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(after, ast.Expr)
+            and isinstance(after.value, ast.Constant)
+            and isinstance(after.value.value, str)
+        ):
+            docs[node.target.id] = " ".join(after.value.value.split())
+    return docs
+
+
+def _parse_bool(text: str) -> bool:
+    lowered = text.lower()
+    if lowered in ("1", "true", "yes", "on"):
+        return True
+    if lowered in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+
+
+def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
+    """Add one ``--field-name`` option per field of dataclass ``cls`` (defaults as given)."""
+    docs = field_docs(cls)
+    hints = {f.name: f.type for f in dataclasses.fields(cls)}
+    for field in dataclasses.fields(cls):
+        default = field.default
+        kind = str(hints[field.name])
+        convert: Any = str
+        if "bool" in kind:
+            convert = _parse_bool
+        elif "int" in kind:
+            convert = int
+        elif "float" in kind:
+            convert = float
+        parser.add_argument(
+            "--" + field.name.replace("_", "-"),
+            dest=field.name,
+            type=convert,
+            default=default,
+            help=f"{docs.get(field.name, '')} (default: {default})",
+        )
+
+
+def parse_args(cls: type[T], argv: Sequence[str] | None = None, description: str = "") -> T:
+    """Parse ``argv`` into an instance of dataclass ``cls``."""
+    parser = argparse.ArgumentParser(description=description)
+    add_dataclass_arguments(parser, cls)
+    return cls(**vars(parser.parse_args(argv)))
