@@ -39,9 +39,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run the benchmark and print its table."""
     args = parse_args(Args, argv, description=__doc__ or "")
     start = time.perf_counter()
-    print(
-        f"map {args.map}, {args.agents} agents, {args.ticks} ticks x {args.seeds} seeds per cell"
-    )
+    print(f"map {args.map}, {args.agents} agents, {args.ticks} ticks x {args.seeds} seeds per cell")
     header = f"{'strategy':<10} {'regime':<7} {'D':>9} {'D/D_req':>8} {'C':>7} {'C/15':>6}"
     print(header)
     print("-" * len(header))
@@ -49,7 +47,12 @@ def main(argv: Sequence[str] | None = None) -> None:
         for regime in args.regimes.split(","):
             results = [
                 ccpp_env.run_trial(
-                    args.map, strategy, regime, args.ticks, seed, args.agents,
+                    args.map,
+                    strategy,
+                    regime,
+                    args.ticks,
+                    seed,
+                    args.agents,
                     return_mode=args.return_mode,
                 )  # fmt: skip
                 for seed in range(args.seeds)

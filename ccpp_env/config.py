@@ -28,6 +28,18 @@ PATH_RULES = {"gpg": GPG, "shortest": SHORTEST}
 REQUIREMENT_SCALES = ("total", "per_node")
 CONTRIBUTION_TICKS = ("moving", "all")
 
+#: The allowed values of every string option (used by validation and by the command line).
+CHOICES: dict[str, tuple[str, ...]] = {
+    "strategy": tuple(STRATEGIES),
+    "regime": REGIMES,
+    "return_mode": RETURN_MODES,
+    "initial_battery": INITIAL_BATTERIES,
+    "rs_rule": RS_RULES,
+    "path_rule": tuple(PATH_RULES),
+    "requirement_scale": REQUIREMENT_SCALES,
+    "contribution_ticks": CONTRIBUTION_TICKS,
+}
+
 
 def _choice(name: str, value: Any, allowed: Any) -> None:
     if value not in allowed:
@@ -122,14 +134,8 @@ class ModelConfig:
     """Ticks per measurement window t_e - t_s of eqs. (7)-(8) (Sec. 5.1: 100)."""
 
     def __post_init__(self) -> None:
-        _choice("strategy", self.strategy, STRATEGIES)
-        _choice("regime", self.regime, REGIMES)
-        _choice("return_mode", self.return_mode, RETURN_MODES)
-        _choice("initial_battery", self.initial_battery, INITIAL_BATTERIES)
-        _choice("rs_rule", self.rs_rule, RS_RULES)
-        _choice("path_rule", self.path_rule, PATH_RULES)
-        _choice("requirement_scale", self.requirement_scale, REQUIREMENT_SCALES)
-        _choice("contribution_ticks", self.contribution_ticks, CONTRIBUTION_TICKS)
+        for name, allowed in CHOICES.items():
+            _choice(name, getattr(self, name), allowed)
         for name in ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l"):
             _positive(name, getattr(self, name), integer=True)
         for name in ("t_check", "t_wait", "window"):

@@ -73,8 +73,8 @@ def sample_gap(log_none: float, rng: np.random.Generator) -> int:
 
 def count_table(n: int, p: float) -> np.ndarray:
     """P(K <= k | K >= 1) for k = 1, 2, ... with K ~ Binomial(n, p), until the tail is < 1e-16."""
-    if p >= 1.0:
-        return np.ones(1)
+    if p >= 1.0:  # every node, every tick: K = n
+        return np.concatenate([np.zeros(n - 1), [1.0]])
     log_none = n * math.log1p(-p)
     log_q = math.log(-math.expm1(log_none))
     cdf = []

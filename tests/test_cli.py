@@ -1,0 +1,188 @@
+"""The ``ccpp`` command line: ``ccpp run`` against ``run_trial``, options, errors."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import json
+import subprocess
+import sys
+
+import pytest
+
+import ccpp_env
+from ccpp_env import cli
+from ccpp_env.config import ModelConfig
+
+TINY_MAP = "#####\n#.B.#\n#r.g#\n#####\n"
+
+
+@pytest.fixture
+def map_file(tmp_path):
+    path = tmp_path / "tiny.txt"
+    path.write_text(TINY_MAP, encoding="utf-8")
+    return path
+
+
+def run_json(capsys, *argv):
+    assert cli.main(["run", "--no-progress", "--json", *argv]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def run_parser():
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices["run"]
+
+
+def field_docstrings():
+    """Field -> docstring, read independently of the CLI from the source of ModelConfig."""
+    body = ast.parse(inspect.getsource(ModelConfig)).body[0].body
+    return {
+        a.target.id: b.value.value
+        for a, b in zip(body, body[1:], strict=False)
+        if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr)
+    }
+
+
+def test_run_prints_the_summary(capsys):
+    assert cli.main(["run", "--ticks", "500", "--no-progress", "--agents", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "map b  strategy amtds-esc  regime usual  agents 4  ticks 500" in out
+    assert "D mean" in out and "C mean" in out
+
+
+def test_json_matches_run_trial_exactly(capsys):
+    data = run_json(capsys, "--ticks", "500", "--seed", "3", "--strategy", "pgs", "--agents", "5")
+    result = ccpp_env.run_trial("b", "pgs", "usual", 500, 3, 5)
+    assert data["D_mean"] == result.D_mean and data["C_mean"] == result.C_mean
+    assert data["dirt_arrived"] == result.dirt_arrived
+    assert data["selections"] == dict(result.selections)
+    assert data["config"] == dataclasses.asdict(result.config)
+    assert (data["map"], data["ticks"], data["seed"], data["d_req"]) == ("b", 500, 3, 600.0)
+
+
+def test_map_file_is_passed_as_map_str(capsys, map_file):
+    data = run_json(capsys, "--map-file", str(map_file), "--ticks", "500", "--agents", "2")
+    result = ccpp_env.run_trial(map_str=TINY_MAP, ticks=500, n_agents=2)
+    assert data["D_mean"] == result.D_mean and data["dirt_arrived"] == result.dirt_arrived
+    assert data["map"] == "custom" and data["d_req"] is None
+
+
+def test_model_options_reach_the_config(capsys, map_file):
+    argv = ["--map-file", str(map_file), "--ticks", "500", "--agents", "2", "--regime", "return"]
+    argv += ["--d-req", "0.5", "--return-mode", "dock", "--rs-include-self", "--max-rest", "none"]
+    data = run_json(capsys, *argv, "--option", "n_g=3", "--option", "k-return=0.5")
+    config = data["config"]
+    assert (config["regime"], config["d_req"], config["return_mode"]) == ("return", 0.5, "dock")
+    assert config["rs_include_self"] is True and config["max_rest"] is None
+    assert config["n_g"] == 3 and config["k_return"] == 0.5
+    options = {"d_req": 0.5, "return_mode": "dock", "rs_include_self": True, "n_g": 3}
+    result = ccpp_env.run_trial(
+        map_str=TINY_MAP, regime="return", ticks=500, n_agents=2, k_return=0.5, **options
+    )
+    assert data["D_mean"] == result.D_mean
+
+
+def test_map_options_reach_the_layout(capsys):
+    data = run_json(capsys, "--map", "a", "--map-option", "share=0.5", "--ticks", "300")
+    result = ccpp_env.run_trial("a", ticks=300, map_options={"share": 0.5})
+    assert data["D_mean"] == result.D_mean
+
+
+def test_every_model_field_has_an_option_with_its_docstring_and_default(capsys):
+    actions = {a.dest: a for a in run_parser()._actions}
+    docs = field_docstrings()
+    for field in dataclasses.fields(ModelConfig):
+        action = actions[field.name]
+        flag = "--" + field.name.replace("_", "-")
+        assert flag in action.option_strings
+        doc = " ".join(docs[field.name].replace("``", "").split())
+        assert doc in " ".join(action.help.split()), field.name
+        shown = "none" if field.default is None else str(field.default).lower()
+        assert f"(default: {shown})" in action.help.lower(), field.name
+    assert "--agents" in actions["n_agents"].option_strings
+    assert "{r,pgs,rs,bnps,amtds,amtds-esc}" == actions["strategy"].metavar
+    assert "--no-update-on-forced" in actions["update_on_forced"].option_strings
+    assert cli.main(["run", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert all(f"--{f.name.replace('_', '-')}" in out for f in dataclasses.fields(ModelConfig))
+
+
+def test_options_are_typed_from_the_fields():
+    args = run_parser().parse_args(
+        ["--n-g", "7", "--epsilon", "0.5", "--d-req", "none", "--no-rs-include-self"]
+    )
+    assert args.option == []
+    options = cli.model_options(args)
+    assert options == {"n_g": 7, "epsilon": 0.5, "d_req": None, "rs_include_self": False}
+    assert type(options["n_g"]) is int and type(options["epsilon"]) is float
+    args = run_parser().parse_args(["--option", "update_on_forced=yes", "--option", "d_req=2"])
+    assert cli.model_options(args) == {"update_on_forced": True, "d_req": 2.0}
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["--map", "z"], "--map"),
+        (["--strategy", "greedy"], "strategy"),
+        (["--regime", "sleep"], "regime"),
+        (["--ticks", "0"], "ticks"),
+        (["--ticks", "many"], "--ticks"),
+        (["--seed", "-1"], "seed"),
+        (["--agents", "0"], "n_agents"),
+        (["--n-g", "x"], "n_g"),
+        (["--epsilon", "2"], "epsilon"),
+        (["--rs-include-self", "yes"], "unrecognized"),
+        (["--option", "n_g=-1"], "n_g"),
+        (["--option", "n_g=x"], "n_g"),
+        (["--option", "bogus=1"], "bogus"),
+        (["--option", "n_g"], "--option"),
+        (["--option", "n_g=2", "--n-g", "3"], "n_g"),
+        (["--regime", "return", "--map-file", "{map}"], "d_req"),
+        (["--map-file", "{map}", "--map", "b"], "--map"),
+        (["--map-file", "{missing}"], "--map-file"),
+        (["--map-option", "bogus=1"], "bogus"),
+    ],
+)
+def test_bad_input_exits_2_with_a_message_naming_the_parameter(capsys, map_file, argv, name):
+    argv = [a.format(map=map_file, missing=map_file.with_name("none.txt")) for a in argv]
+    assert cli.main(["run", "--ticks", "10", "--no-progress", *argv]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert "error: " in captured.err and name in captured.err
+    assert "Traceback" not in captured.err
+
+
+def test_a_bad_map_file_exits_2(capsys, tmp_path):
+    path = tmp_path / "bad.txt"
+    path.write_text("#####\n#...#\n#####\n", encoding="utf-8")
+    assert cli.main(["run", "--ticks", "10", "--map-file", str(path)]) == 2
+    assert "ccpp: error: no base" in capsys.readouterr().err
+
+
+def test_progress_bar_on_stderr_from_100000_ticks(capsys, map_file):
+    base = ["run", "--map-file", str(map_file), "--agents", "1"]
+    assert cli.main([*base, "--ticks", "100000"]) == 0
+    assert "ccpp run" in capsys.readouterr().err
+    assert cli.main([*base, "--ticks", "100000", "--no-progress"]) == 0
+    assert cli.main([*base, "--ticks", "99999"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_no_command_is_a_usage_error(capsys):
+    assert cli.main([]) == 2
+    assert "error:" in capsys.readouterr().err
+
+
+def test_module_runs_as_a_script():
+    done = subprocess.run(
+        [sys.executable, "-m", "ccpp_env.cli", "run", "--ticks", "300", "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "map b  strategy amtds-esc" in done.stdout and "D mean" in done.stdout
