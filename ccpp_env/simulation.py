@@ -7,7 +7,7 @@ import numpy as np
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING, DirtState, arrive_dirt, init_dirt
 from ccpp_env.core.graph import Graph, build_graph
-from ccpp_env.core.jit import kernel
+from ccpp_env.core.jit import borrow, kernel
 from ccpp_env.core.metrics import Metrics, accumulate_metrics, close_window, init_metrics
 from ccpp_env.core.visit_order import VisitOrder, init_visit_order
 from ccpp_env.core.world import Battery, World, init_world, step_world
@@ -32,6 +32,8 @@ def run_ticks(
     n_ticks: int,
 ) -> None:
     """Play ``n_ticks`` ticks: dirt arrives, all agents plan, the world steps, metrics add up."""
+    graph, rows, world, dirt = borrow(graph), borrow(rows), borrow(world), borrow(dirt)
+    order, fleet, metrics = borrow(order), borrow(fleet), borrow(metrics)
     n = world.agents.shape[0]
     kinds = np.empty(n, dtype=np.int64)
     nodes = np.empty(n, dtype=np.int64)

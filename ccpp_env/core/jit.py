@@ -1,22 +1,28 @@
-"""The one numba decorator of the package.
+"""The numba tooling of the package: one decorator, record dtypes, and ``borrow``.
 
 ``error_model="numpy"`` drops the ZeroDivisionError checks that numba otherwise puts around
 every division and modulo: their exception paths keep numba from pruning reference-count
-updates of the state arrays, which then cost more than the work of a tick. The configs
-validate every divisor on construction, so no check is lost that could fire.
-``cache=True`` stores compiled code (under ``~/.cache/ccpp_env/``, see ``_source_digest``), so
-only the first run after a change compiles.
+updates of the state arrays. The configs validate every divisor on construction, so no check
+is lost that could fire. ``cache=True`` stores compiled code (under ``~/.cache/ccpp_env/``, see
+``_source_digest``), so only the first run after a change compiles. ``borrow`` removes the
+reference counting of the state arrays inside a compiled entry point (see its docstring).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic, overload
+
+T = TypeVar("T")
 
 
 def _source_digest() -> str:
@@ -60,3 +66,48 @@ def record_dtype(fields: list[tuple[str, type]]) -> np.dtype:
     if shadowed:
         raise ValueError(f"record fields {shadowed} shadow attributes of np.record; rename them")
     return np.dtype((np.record, fields), align=True)
+
+
+def borrow(value: T) -> T:
+    """``value`` itself in plain Python; compiled, the same value with unmanaged arrays.
+
+    Every array handed to a compiled call costs a pair of atomic reference-count updates in
+    numba, which the optimiser cannot remove across calls: with the state split into a few
+    dozen arrays that is most of the time of a tick. A compiled entry point that owns its
+    arguments for the whole call (``run_ticks``) borrows them once: the borrowed arrays share
+    data, shape and strides but carry no memory-manager pointer, so the updates become null
+    checks. Borrowed arrays must not outlive the call, so never return or store them.
+    """
+    return value
+
+
+def _unmanaged(context: Any, builder: Any, ty: types.Type, value: Any) -> Any:
+    if isinstance(ty, types.Array):
+        source = context.make_array(ty)(context, builder, value=value)
+        target = context.make_array(ty)(context, builder)
+        target.meminfo = cgutils.get_null_value(target.meminfo.type)
+        target.parent = cgutils.get_null_value(target.parent.type)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(target, name, getattr(source, name))
+        return target._getvalue()
+    if isinstance(ty, types.BaseTuple):
+        members = list(cast(Iterable[types.Type], ty))  # a tuple type iterates its members
+        items = [
+            _unmanaged(context, builder, item, builder.extract_value(value, k))
+            for k, item in enumerate(members)
+        ]
+        return context.make_tuple(builder, ty, items)
+    return value
+
+
+@intrinsic
+def _borrow(typingctx: Any, value: types.Type) -> Any:
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return _unmanaged(context, builder, signature.args[0], args[0])
+
+    return value(value), codegen
+
+
+@overload(borrow)
+def _overload_borrow(value):  # noqa: ANN001 - numba matches the implementation's signature
+    return lambda value: _borrow(value)  # type: ignore[call-arg]  # numba supplies typingctx
