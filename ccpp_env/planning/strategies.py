@@ -42,6 +42,36 @@ def target_random(graph: Graph, pos: int, rng: np.random.Generator) -> int:
 
 
 @kernel
+def _group(
+    order: VisitOrder, t_visit: np.ndarray, t: int, pos: int, c: int, in_pool: bool, cur: int
+) -> tuple[float, int]:
+    """EL and size (``pos`` left out) of class c's next group: its pool, or the run at cur."""
+    classes, nodes = order.classes, order.nodes
+    if in_pool:
+        own = 1 if nodes[pos].pool_pos >= 0 and nodes[pos].node_class == c else 0
+        return classes[c].p * t, classes[c].pool_size - own  # pooled: cleaned at tick 0
+    run_t, size, u = t_visit[cur], 0, cur
+    while u != NONE and t_visit[u] == run_t:
+        size += 1 if u != pos else 0
+        u = nodes[u].next
+    return expected_dirt(classes[c].p, t, run_t), size
+
+
+@kernel
+def _group_member(order: VisitOrder, pos: int, c: int, in_pool: bool, cur: int, j: int) -> int:
+    """The j-th node of class c's next group, ``pos`` left out."""
+    if in_pool:
+        start = order.classes[c].pool_start
+        own = order.nodes[pos].pool_pos - start if order.nodes[pos].node_class == c else -1
+        return order.pool[start + j + (1 if 0 <= own <= j else 0)]
+    u = cur
+    while u == pos or j > 0:
+        j -= 1 if u != pos else 0
+        u = order.nodes[u].next
+    return u
+
+
+@kernel
 def target_pgs(
     order: VisitOrder, t_visit: np.ndarray, t: int, pos: int, n_g: int, rng: np.random.Generator
 ) -> int:
@@ -49,79 +79,58 @@ def target_pgs(
 
     Nodes tied at the boundary of V_g^t enter it at random, so the result is a uniform member
     of a randomly tie-broken top-N_g. The query walks groups of equal EL (a class's pool, or a
-    run of its list cleaned at one tick) from the largest EL down, merging the classes, and
-    touches O(K N_g) nodes instead of all m. Equal EL in two classes counts as two groups,
-    taken in class order (an exact tie between different P_v is a floating-point accident).
+    run of its list cleaned at one tick; equal groups of several classes count as one) from the
+    largest EL down, and touches O(K N_g) nodes instead of all m.
     """
-    classes, nodes, pool = order.classes, order.nodes, order.pool
-    n_classes = classes.shape[0]
-    in_pool = np.empty(n_classes, dtype=np.bool_)  # else at list node cur[c], or exhausted
+    n_classes = order.classes.shape[0]
+    in_pool = np.empty(n_classes, dtype=np.bool_)  # else at list node cur[c] (NONE: exhausted)
     cur = np.empty(n_classes, dtype=np.int64)
+    el = np.empty(n_classes)
+    size = np.zeros(n_classes, dtype=np.int64)
     for c in range(n_classes):
-        in_pool[c] = classes[c].pool_size > 0
-        cur[c] = classes[c].head
+        in_pool[c] = order.classes[c].pool_size > 0
+        cur[c] = order.classes[c].head
     strict = np.empty(n_g, dtype=np.int64)
-    k = 0
-    tie_c, tie_size = -1, 0
+    k, tied_total = 0, 0
     while k < n_g:
-        c, best_el = -1, -1.0
-        for cc in range(n_classes):
-            if in_pool[cc]:
-                el = classes[cc].p * t  # pooled nodes were last cleaned at tick 0
-            elif cur[cc] != NONE:
-                el = expected_dirt(classes[cc].p, t, t_visit[cur[cc]])
-            else:
-                continue
-            if el > best_el:
-                c, best_el = cc, el
-        if c < 0:
+        best = -1.0
+        for c in range(n_classes):
+            el[c] = -1.0
+            if in_pool[c] or cur[c] != NONE:
+                el[c], size[c] = _group(order, t_visit, t, pos, c, in_pool[c], cur[c])
+                best = max(best, el[c])
+        if best < 0.0:
             break  # fewer than N_g other nodes: V_g^t is all of them
-        if in_pool[c]:
-            start, size = classes[c].pool_start, classes[c].pool_size
-            own = 1 if nodes[pos].pool_pos >= 0 and nodes[pos].node_class == c else 0
-            if size - own > 0 and k + size - own > n_g:
-                tie_c, tie_size = c, size - own
-                break
-            for j in range(start, start + size):
-                if pool[j] != pos:
-                    strict[k] = pool[j]
-                    k += 1
-            in_pool[c] = False
-        else:
-            run_t = t_visit[cur[c]]
-            size = 0
-            u = cur[c]
-            while u != NONE and t_visit[u] == run_t:
-                size += u != pos
-                u = nodes[u].next
-            if size > 0 and k + size > n_g:
-                tie_c, tie_size = c, size
-                break
-            u = cur[c]
-            while u != NONE and t_visit[u] == run_t:
-                if u != pos:
-                    strict[k] = u
-                    k += 1
-                u = nodes[u].next
-            cur[c] = u
-    n_set = n_g if tie_c >= 0 else k
-    r = int(rng.random() * n_set)
+        total = 0
+        for c in range(n_classes):
+            total += size[c] if el[c] == best else 0
+        if k + total > n_g:
+            tied_total = total  # V_g^t takes n_g - k of these at random
+            break
+        for c in range(n_classes):
+            if el[c] != best:
+                continue
+            for j in range(size[c]):
+                strict[k] = _group_member(order, pos, c, in_pool[c], cur[c], j)
+                k += 1
+            if in_pool[c]:
+                in_pool[c] = False
+            else:
+                run_t = t_visit[cur[c]]
+                while cur[c] != NONE and t_visit[cur[c]] == run_t:
+                    cur[c] = order.nodes[cur[c]].next
+    if tied_total == 0:
+        return strict[int(rng.random() * k)]
+    r = int(rng.random() * n_g)
     if r < k:
         return strict[r]
-    c = tie_c
-    if in_pool[c]:
-        while True:
-            v = pool[classes[c].pool_start + int(rng.random() * classes[c].pool_size)]
-            if v != pos:
-                return v
-    j = int(rng.random() * tie_size)
-    u = cur[c]
-    while True:
-        if u != pos:
-            if j == 0:
-                return u
-            j -= 1
-        u = nodes[u].next
+    j = int(rng.random() * tied_total)  # a uniform member of the tied groups
+    for c in range(n_classes):
+        if el[c] == best:
+            if j < size[c]:
+                return _group_member(order, pos, c, in_pool[c], cur[c], j)
+            j -= size[c]
+    return pos  # unreachable: j < tied_total
 
 
 @kernel
