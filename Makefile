@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed-dev
 # Extras the test suite needs (later issues add train, ray, plot here).
 EXTRAS := dev
 
-.PHONY: setup test lint typecheck pytest demo bench clean clean-cache
+.PHONY: setup setup-train test lint typecheck pytest demo bench clean clean-cache
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -17,6 +17,12 @@ $(STAMP): $(BIN)/python pyproject.toml
 	@touch $(STAMP)
 
 setup: $(STAMP)
+
+# The learning extras: torch first, pinned to the CPU wheel on these machines' disk (any
+# other version pulls a CUDA build of several GB), then the rest.
+setup-train: setup
+	$(BIN)/python -m pip install --quiet torch==2.13.0
+	$(BIN)/python -m pip install --quiet -e ".[train,plot]"
 
 lint: setup
 	$(BIN)/ruff check .

@@ -36,6 +36,8 @@ def test_every_tick_agents_move_one_edge_and_keep_battery_in_range(walled_map, s
         agents = sim.world.agents
         for i, (before, after) in enumerate(zip(previous, agents["position"], strict=True)):
             assert after == before or after in neighbours[before], (i, before, after)
+            row, col = sim.graph.rc[after]
+            assert walled_map.floor[row, col] and walled_map.rows[row][col] != "#"
         assert (agents["battery"] >= 0).all() and (agents["battery"] <= SMALL["b_max"]).all()
         previous = agents["position"].copy()
     amounts = sim.dirt.amount
