@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ccpp_env.core.jit import kernel
+from ccpp_env.planning.ties import offer
 
 
 @kernel
@@ -13,14 +14,11 @@ def select_strategy(q: np.ndarray, epsilon: float, rng: np.random.Generator) -> 
     n = q.shape[0]
     if rng.random() < epsilon:
         return int(rng.random() * n)
-    best_s, ties = 0, 0
+    best_s, best, ties = 0, 0.0, 0
     for s in range(n):
-        if ties == 0 or q[s] > q[best_s]:
-            best_s, ties = s, 1
-        elif q[s] == q[best_s]:
-            ties += 1
-            if rng.random() * ties < 1.0:
-                best_s = s
+        take, best, ties = offer(q[s], best, ties, rng)
+        if take:
+            best_s = s
     return best_s
 
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel
+from ccpp_env.planning.ties import offer
 
 
 class ClassRows(NamedTuple):
@@ -90,11 +91,7 @@ def dirtiest_neighbour(
                 j += 1
                 if u == pos or (not graph.open_grid and distance(graph, pos, u) > d_th):
                     continue
-                el = p * (t - t_visit[u])  # EL_t(u), eq. (2)
-                if el > best:
-                    best_v, best, ties = u, el, 1
-                elif el == best:
-                    ties += 1
-                    if rng.random() * ties < 1.0:
-                        best_v = u
+                take, best, ties = offer(p * (t - t_visit[u]), best, ties, rng)  # EL_t(u), eq. 2
+                if take:
+                    best_v = u
     return best_v, best

@@ -12,6 +12,7 @@ import numpy as np
 from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.planning.strategies import expected_dirt
+from ccpp_env.planning.ties import offer
 
 # Path rules (option ``path_rule``).
 GPG = 0  #: the dirtiest shortest-path neighbour (default)
@@ -35,18 +36,15 @@ def next_step(
     d_here = distance(graph, pos, target)
     if d_here == 0:
         return pos
-    choice, best, ties = pos, -1.0, 0
+    choice, best, ties = pos, 0.0, 0
     for k in range(4):
         u = graph.neighbours[pos, k]
         if u < 0 or distance(graph, u, target) != d_here - 1:
             continue
         el = expected_dirt(graph.p[u], t, t_visit[u]) if rule == GPG else 0.0
-        if el > best:
-            choice, best, ties = u, el, 1
-        elif el == best:
-            ties += 1
-            if rng.random() * ties < 1.0:
-                choice = u
+        take, best, ties = offer(el, best, ties, rng)
+        if take:
+            choice = u
     return choice
 
 

@@ -11,6 +11,7 @@ from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.visit_order import NONE, VisitOrder
 from ccpp_env.planning.neighbourhood import ClassRows, dirtiest_neighbour
+from ccpp_env.planning.ties import offer
 
 # Target decision strategies, in the order of the AMTDS Q-table.
 R = 0
@@ -159,13 +160,9 @@ def target_repulsive(
         for j in range(agents.shape[0]):
             if j != i or include_self:
                 total += distance(graph, agents[j].position, v)
-        score = float(total) if farthest else float(-total)
-        if ties == 0 or score > best_score:
-            best_v, best_score, ties = v, score, 1
-        elif score == best_score:
-            ties += 1
-            if rng.random() * ties < 1.0:
-                best_v = v
+        take, best_score, ties = offer(float(total if farthest else -total), best_score, ties, rng)
+        if take:
+            best_v = v
     return best_v
 
 
