@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,7 +49,7 @@ def _choice(name: str, value: Any, allowed: Any) -> None:
 
 def _positive(name: str, value: float, *, integer: bool = False, zero_ok: bool = False) -> None:
     kind = "an integer" if integer else "a number"
-    bad_type = not isinstance(value, int) if integer else not isinstance(value, (int, float))
+    bad_type = not isinstance(value, numbers.Integral if integer else numbers.Real)
     if isinstance(value, bool) or bad_type or not math.isfinite(value):
         raise ValueError(f"{name}={value!r} is not valid; it must be {kind}")
     if value < 0 or (value == 0 and not zero_ok):
@@ -136,9 +137,8 @@ class ModelConfig:
     def __post_init__(self) -> None:
         for name, allowed in CHOICES.items():
             _choice(name, getattr(self, name), allowed)
-        for name in ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l"):
-            _positive(name, getattr(self, name), integer=True)
-        for name in ("t_check", "t_wait", "window"):
+        integers = ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l", "t_check")
+        for name in (*integers, "t_wait", "window"):
             _positive(name, getattr(self, name), integer=True)
         for name in ("b_max", "b_cons", "k_charge"):
             _positive(name, getattr(self, name))

@@ -108,17 +108,28 @@ class TrialResult:
 
 
 def resolve_map(
-    map_name: str | None = "b",
+    map_name: str | GridMap | None = "b",
     map_str: str | None = None,
     map_options: Mapping[str, Any] | None = None,
+    legend: Mapping[str, float] | None = None,
 ) -> GridMap:
-    """The map named ``map_name`` (``a``..``d``), or the ASCII map ``map_str`` if given."""
+    """The map to play.
+
+    The ASCII ``map_str`` (read with ``legend``) if given, else ``map_name``: a paper map name
+    (``a``..``d``, built with ``map_options``) or a GridMap.
+    """
     if map_str is not None:
         if map_options:
             raise ValueError("map_options apply to the paper maps, not to map_str")
-        return parse_map(map_str)
+        return parse_map(map_str, legend=legend)
+    if legend is not None:
+        raise ValueError("legend applies to map_str, not to a paper map")
+    if isinstance(map_name, GridMap):
+        if map_options:
+            raise ValueError("map_options apply to the paper maps, not to a GridMap")
+        return map_name
     if map_name is None:
-        raise ValueError("map_name=None: give a map name (a, b, c, d) or map_str")
+        raise ValueError("map_name=None: give a map name (a, b, c, d), a GridMap or map_str")
     return get_map(map_name, **dict(map_options or {}))
 
 
@@ -129,7 +140,7 @@ def _check_int(name: str, value: Any, minimum: int) -> int:
 
 
 def run_trial(
-    map_name: str | None = "b",
+    map_name: str | GridMap | None = "b",
     strategy: str = "amtds-esc",
     regime: str = "usual",
     ticks: int = 500_000,
@@ -138,13 +149,15 @@ def run_trial(
     *,
     map_str: str | None = None,
     map_options: Mapping[str, Any] | None = None,
+    legend: Mapping[str, float] | None = None,
     progress: bool = False,
     **options: Any,
 ) -> TrialResult:
     """Run the paper's scripted agents for ``ticks`` ticks and measure D and C.
 
     Args:
-        map_name: paper map ``a``, ``b``, ``c`` or ``d`` (ignored when ``map_str`` is given).
+        map_name: paper map ``a``, ``b``, ``c`` or ``d``, or a ``GridMap`` (e.g. from
+            ``parse_map``); ignored when ``map_str`` is given.
         strategy: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``.
         regime: ``usual``, ``return``, ``wait`` or ``both``.
         ticks: ticks to simulate (> 0).
@@ -152,6 +165,7 @@ def run_trial(
         n_agents: number of agents (> 0).
         map_str: an ASCII map (see ``ccpp_env.maps``) to use instead of a paper map.
         map_options: layout options of the paper map (e.g. ``{"share": 0.5}`` for map a).
+        legend: extra dirt symbols of ``map_str`` and their P_v (e.g. ``{"k": 0.002}``).
         progress: show a progress bar (tqdm) on stderr.
         **options: any other field of :class:`ccpp_env.config.ModelConfig`, e.g.
             ``return_mode="dock"`` or ``d_req=500``.
@@ -169,7 +183,7 @@ def run_trial(
     config = ModelConfig.from_options(
         strategy=strategy, regime=regime, n_agents=n_agents, **options
     )
-    grid_map = resolve_map(map_name, map_str, map_options)
+    grid_map = resolve_map(map_name, map_str, map_options, legend)
     sim = Simulation(grid_map, config, seed, capacity=math.ceil(ticks / config.window))
     start = time.perf_counter()
     if progress:

@@ -1,9 +1,9 @@
 """The paper's agent, tick by tick: action selection, target decision, path generation (Fig. 1).
 
 ``plan_fleet`` turns the planner state of every agent into this tick's actions;
-``record_tick`` books what the world then did into the trips and recent histories. Functions
-called per agent take only the arrays they use: each array handed to a compiled call costs
-two atomic reference-count updates, more than the rest of a typical tick's work.
+``record_tick`` books what the world then did into the trips and recent histories. The
+strategies, GPG and the energy-saving tests are called from here and nowhere else in the
+scripted agents, so each equation has one implementation.
 """
 
 from __future__ import annotations
