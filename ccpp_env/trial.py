@@ -44,7 +44,7 @@ class TrialResult:
         seed: the seed.
         ticks: ticks played.
         d_req: the requirement D_req in force (None for a map without one in the usual regime).
-        seconds: wall-clock time of the simulation.
+        seconds: wall-clock time of the simulation (compilation excluded).
     """
 
     D: np.ndarray
@@ -185,6 +185,7 @@ def run_trial(
     )
     grid_map = resolve_map(map_name, map_str, map_options, legend)
     sim = Simulation(grid_map, config, seed, capacity=math.ceil(ticks / config.window))
+    sim.run(0)  # compiles (or loads) the core first, so ``seconds`` is simulation time only
     start = time.perf_counter()
     if progress:
         from tqdm import tqdm
