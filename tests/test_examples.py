@@ -22,7 +22,7 @@ def run(*args: str) -> str:
 
 
 def test_demo_prints_a_d_c_row_per_strategy_and_regime():
-    out = run("-m", "baselines.benchmark", "--ticks", "2000", "--seeds", "1")
+    out = run("-m", "baselines.benchmark", "--ticks", "3000", "--warmup", "0", "--seeds", "1")
     rows = [line.split() for line in out.splitlines() if line.split()[:1] and line.split()[0]
             in {"r", "pgs", "rs", "bnps", "amtds-esc"}]  # fmt: skip
     assert [(r[0], r[1]) for r in rows] == [
