@@ -28,6 +28,8 @@ RS_RULES = ("farthest", "nearest")
 PATH_RULES = {"gpg": GPG, "shortest": SHORTEST}
 REQUIREMENT_SCALES = ("total", "per_node")
 CONTRIBUTION_TICKS = ("moving", "all")
+SAMPLINGS = ("distinct", "replacement")
+EL_TIMES = {"decision": 1, "tick": 0}
 
 #: The allowed values of every string option (used by validation and by the command line).
 CHOICES: dict[str, tuple[str, ...]] = {
@@ -39,6 +41,9 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "path_rule": tuple(PATH_RULES),
     "requirement_scale": REQUIREMENT_SCALES,
     "contribution_ticks": CONTRIBUTION_TICKS,
+    "rs_sample": SAMPLINGS,
+    "requirement_sample": SAMPLINGS,
+    "el_time": tuple(EL_TIMES),
 }
 
 
@@ -119,10 +124,16 @@ class ModelConfig:
     """[fix] RS takes the ``farthest`` sample (the text) or the ``nearest`` (eq. 6 as printed)."""
     rs_include_self: bool = False
     """[recon] whether RS sums the distance to the deciding agent itself."""
+    rs_sample: str = "replacement"
+    """[recon] RS draws its N_rep nodes with ``replacement`` or as ``distinct`` nodes."""
+    bnps_learn_zero: bool = False
+    """[recon] whether an EL of 0 may set or update the BNPS threshold (it would fix it at 0)."""
     path_rule: str = "gpg"
     """[recon] ``gpg``: dirtiest shortest-path neighbour; ``shortest``: any shortest path."""
     requirement_scale: str = "total"
     """[fix] ``total``: met when |V| EV < D_req; ``per_node``: EV < D_req as printed."""
+    requirement_sample: str = "distinct"
+    """[recon] eq. (9) samples N_range ``distinct`` visited nodes or draws with ``replacement``."""
     contribution_ticks: str = "moving"
     """[fix] U_s, U_l count the agent's last ``moving`` ticks or ``all`` its last ticks."""
     update_on_forced: bool = False
@@ -131,6 +142,10 @@ class ModelConfig:
     """[recon] distinct nodes an agent visits before any energy saving; None means N_range."""
     max_rest: int | None = None
     """Cap on continuous resting in ticks (None: no cap, as in the paper)."""
+    wait_at_start: bool = False
+    """[recon] whether the full battery at tick 0 counts as a charge for the Wait check."""
+    el_time: str = "decision"
+    """[recon] EL for tick t's plans: at the ``decision`` time t - 1, or at the ``tick`` t."""
     window: int = 100
     """Ticks per measurement window t_e - t_s of eqs. (7)-(8) (Sec. 5.1: 100)."""
 
@@ -154,7 +169,7 @@ class ModelConfig:
             _positive("max_rest", self.max_rest, integer=True, zero_ok=True)
         if self.t_s >= self.t_l:
             raise ValueError(f"t_s={self.t_s} must be smaller than t_l={self.t_l} (eq. 10)")
-        for name in ("rs_include_self", "update_on_forced"):
+        for name in ("rs_include_self", "update_on_forced", "bnps_learn_zero", "wait_at_start"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name}={getattr(self, name)!r} is not valid; use True or False")
 
@@ -184,8 +199,10 @@ class ModelConfig:
             n_rep=self.n_rep,
             rs_farthest=self.rs_rule == "farthest",
             rs_include_self=self.rs_include_self,
+            rs_distinct=self.rs_sample == "distinct",
             bnps_alpha=float(self.bnps_alpha),
             d_th=self.d_th,
+            bnps_learn_zero=self.bnps_learn_zero,
             epsilon=float(self.epsilon),
             q_alpha=float(self.q_alpha),
             update_on_forced=self.update_on_forced,
@@ -194,7 +211,9 @@ class ModelConfig:
             use_wait=self.regime in ("wait", "both"),
             dock=self.regime == "both" or self.return_mode == "dock",
             n_range=self.n_range,
+            estimate_distinct=self.requirement_sample == "distinct",
             min_visited=min_visited,
+            wait_at_start=self.wait_at_start,
             d_req=float(d_req) if d_req is not None else math.inf,
             scale_to_total=self.requirement_scale == "total",
             t_s=self.t_s,
@@ -206,4 +225,5 @@ class ModelConfig:
             max_rest=-1 if self.max_rest is None else self.max_rest,
             b_max=float(self.b_max),
             b_cons=float(self.b_cons),
+            el_lag=EL_TIMES[self.el_time],
         )

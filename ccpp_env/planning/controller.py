@@ -95,12 +95,12 @@ def choose_target(
     if strategy == BNPS:
         target, planner.theta = target_bnps(
             graph, rows, order, t_visit, t, pos, planner.theta, params.n_g,
-            params.bnps_alpha, params.d_th, rng,
+            params.bnps_alpha, params.d_th, rng, params.bnps_learn_zero,
         )  # fmt: skip
         return target
     return target_repulsive(
         graph, agents, i, params.n_rep, params.rs_farthest,
-        params.rs_include_self, rng,
+        params.rs_include_self, rng, params.rs_distinct,
     )  # fmt: skip
 
 
@@ -125,8 +125,9 @@ def wants_to_save(
     if agent.n_visited < params.min_visited:
         return False
     ev = estimate_requirement(
-        world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, params.n_range, rng
-    )
+        world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, params.n_range, rng,
+        params.estimate_distinct,
+    )  # fmt: skip
     if not requirement_met(ev, graph.p.shape[0], params.d_req, params.scale_to_total):
         return False
     u_s, u_l = past_rates(fleet.recent[i], fleet.planners[i].recent_count, params.t_s, params.t_l)
@@ -194,12 +195,13 @@ def plan_fleet(
     """Plan tick t for every agent into ``kinds`` (MOVE/CHARGE/REST) and ``nodes`` (where).
 
     All agents plan before any moves, at time t - 1: from the state at the end of tick t - 1,
-    with EL_{t-1} (so at the first decisions, time 0, every EL is 0). Each agent's
+    with EL_{t-1} (so at the first decisions, time 0, every EL is 0; option ``el_time``). Each
+    agent's
     state machine runs top to bottom: finish charging, finish resting, finish a trip, decide
     (with the Wait and docking checks), then move on (with the Return check).
     """
     agents, t_visit = world.agents, world.t_visit
-    now = t - 1
+    now = t - params.el_lag  # the decision time: t - 1 by default
     b_max = params.b_max
     for i in range(agents.shape[0]):
         agent = agents[i]

@@ -17,16 +17,23 @@ def estimate_requirement(
     t: int,
     n_range: int,
     rng: np.random.Generator,
+    distinct: bool = True,
 ) -> float:
-    """EV_t^i, eq. (9): mean EL_t over N_range distinct nodes sampled from those i visited.
+    """EV_t^i, eq. (9): mean EL_t over N_range nodes sampled from those agent i visited.
 
-    ``visited_list[:n_visited]`` is shuffled in place (a partial Fisher-Yates draw); its order
-    carries no meaning. With fewer than N_range visited nodes all of them are used.
+    With ``distinct`` [recon, default] the sample has N_range distinct nodes (all of them when
+    fewer were visited): ``visited_list[:n_visited]`` is shuffled in place by a partial
+    Fisher-Yates draw (its order carries no meaning). Otherwise N_range draws with replacement.
     """
-    k = min(n_range, n_visited)
-    if k == 0:
+    if n_visited == 0:
         return 0.0
     total = 0.0
+    if not distinct:
+        for _ in range(n_range):
+            v = visited_list[int(rng.random() * n_visited)]
+            total += expected_dirt(p[v], t, t_visit[v])
+        return total / n_range
+    k = min(n_range, n_visited)
     for j in range(k):
         r = j + int(rng.random() * (n_visited - j))
         v = visited_list[r]

@@ -47,8 +47,10 @@ class PlanParams(NamedTuple):
     n_rep: int
     rs_farthest: bool
     rs_include_self: bool
+    rs_distinct: bool
     bnps_alpha: float
     d_th: int
+    bnps_learn_zero: bool
     epsilon: float
     q_alpha: float
     update_on_forced: bool
@@ -57,7 +59,9 @@ class PlanParams(NamedTuple):
     use_wait: bool
     dock: bool
     n_range: int
+    estimate_distinct: bool
     min_visited: int
+    wait_at_start: bool
     d_req: float
     scale_to_total: bool
     t_s: int
@@ -69,6 +73,7 @@ class PlanParams(NamedTuple):
     max_rest: int
     b_max: float
     b_cons: float
+    el_lag: int
 
 
 #: Per agent planner memory (see ``Fleet``).
@@ -120,7 +125,7 @@ def init_fleet(n_agents: int, base: int, params: PlanParams, q_init: float = 0.0
     planners["trip_kind"] = PATROL
     planners["trip_strategy"] = -1
     planners["next_check"] = params.t_check
-    planners["pending"] = NO_CHECK
+    planners["pending"] = WAIT_CHECK if params.use_wait and params.wait_at_start else NO_CHECK
     planners["rest_kind"] = NO_CHECK
     planners["theta"] = np.nan
     return Fleet(

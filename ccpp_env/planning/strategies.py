@@ -143,19 +143,26 @@ def target_repulsive(
     farthest: bool,
     include_self: bool,
     rng: np.random.Generator,
+    distinct: bool = False,
 ) -> int:
     """RS, eq. (6): of N_rep random nodes, the one with the largest sum_j d(v^j(t), v).
 
     Eq. (6) prints argmin, the text says "longest summative distance"; ``farthest`` (default
     True) follows the text [fix]. Sums run over the other agents unless ``include_self``.
-    Samples are drawn with replacement, ties broken at random. ``agents`` is
-    ``World.agents`` (their ``position`` fields are v^j(t)).
+    Samples are drawn with replacement [recon] unless ``distinct``; ties are broken at random.
+    ``agents`` is ``World.agents`` (their ``position`` fields are v^j(t)).
     """
     pos = agents[i].position
     m = graph.p.shape[0]
     best_v, best_score, ties = pos, 0.0, 0
-    for _ in range(n_rep):
+    n_samples = min(n_rep, m - 1) if distinct else n_rep
+    drawn = np.empty(n_samples if distinct else 0, dtype=np.int64)
+    for s in range(n_samples):
         v = random_node(m, pos, rng)
+        while distinct and v in drawn[:s]:
+            v = random_node(m, pos, rng)
+        if distinct:
+            drawn[s] = v
         total = 0
         for j in range(agents.shape[0]):
             if j != i or include_self:
@@ -179,13 +186,14 @@ def target_bnps(
     alpha: float,
     d_th: int,
     rng: np.random.Generator,
+    learn_zero: bool = False,
 ) -> tuple[int, float]:
     """BNPS [recon]: the dirtiest neighbour above a learned threshold, else PGS.
 
     With N = {v : 0 < d(v^i, v) <= d_th}: if theta is set (not NaN) and some v in N has
     EL_t(v) >= theta, take the largest-EL such v (ties random). Otherwise take the PGS target
     v* and learn theta <- (1 - alpha) theta + alpha EL_t(v*) (the first update sets
-    theta = EL_t(v*)); an EL of 0 never sets or updates theta.
+    theta = EL_t(v*)); an EL of 0 never sets or updates theta unless ``learn_zero``.
 
     Returns:
         The target and the (possibly updated) threshold.
@@ -196,6 +204,6 @@ def target_bnps(
             return v, theta
     v = target_pgs(order, t_visit, t, pos, n_g, rng)
     el = expected_dirt(graph.p[v], t, t_visit[v])
-    if el > 0.0:
+    if el > 0.0 or learn_zero:
         theta = el if np.isnan(theta) else (1.0 - alpha) * theta + alpha * el
     return v, theta
