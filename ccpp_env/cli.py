@@ -26,14 +26,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from ccpp_env.cli_args import field_docs
+from ccpp_env.cli_args import FALSE_WORDS, TRUE_WORDS, field_docs
 from ccpp_env.config import CHOICES, ModelConfig
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.trial import run_trial
 
 #: Extra spellings of model options (``--agents`` as in ``run_trial(n_agents=...)``).
 ALIASES = {"n_agents": ("--agents",)}
-_TRUE, _FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
 
 
 class UsageError(ValueError):
@@ -71,8 +70,8 @@ class OptionSpec:
         if self.optional and word == "none":
             return None
         if self.kind is bool:
-            if word in _TRUE + _FALSE:
-                return word in _TRUE
+            if word in TRUE_WORDS + FALSE_WORDS:
+                return word in TRUE_WORDS
             raise argparse.ArgumentTypeError(f"{self.name}={text!r} is not valid; use true/false")
         if self.choices and text not in self.choices:
             raise argparse.ArgumentTypeError(

@@ -37,12 +37,15 @@ def field_docs(cls: type) -> dict[str, str]:
     return docs
 
 
-def _parse_bool(text: str) -> bool:
-    lowered = text.lower()
-    if lowered in ("1", "true", "yes", "on"):
-        return True
-    if lowered in ("0", "false", "no", "off"):
-        return False
+#: Words read as True and as False on the command line.
+TRUE_WORDS, FALSE_WORDS = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
+
+
+def parse_bool(text: str) -> bool:
+    """Read a command-line truth value (``true``/``false``, ``yes``/``no``, ``on``/``off``, 1/0)."""
+    lowered = text.strip().lower()
+    if lowered in TRUE_WORDS + FALSE_WORDS:
+        return lowered in TRUE_WORDS
     raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
 
 
@@ -55,7 +58,7 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
         kind = str(hints[field.name])
         convert: Any = str
         if "bool" in kind:
-            convert = _parse_bool
+            convert = parse_bool
         elif "int" in kind:
             convert = int
         elif "float" in kind:
