@@ -2,10 +2,12 @@
 
 Reproduces Wu, Sugiyama & Sugawara, "Strategies for Energy-Efficient Multi-Agent Continuous
 Patrolling Tasks" (2019). ``run_trial`` runs the paper's scripted agents; ``get_map`` returns
-its maps (a)-(d).
+its maps (a)-(d); ``parallel_env`` (and ``env``, ``raw_env``) the PettingZoo environment
+``ccpp_v0``, registered as ``ccpp/CCPP-v0`` in PettingZoo's registries.
 """
 
 from ccpp_env.config import REGIMES, STRATEGIES, ModelConfig
+from ccpp_env.env import env, parallel_env, raw_env
 from ccpp_env.maps import MAP_NAMES, GridMap, get_map, parse_map
 from ccpp_env.trial import TrialResult, run_trial
 
@@ -19,7 +21,20 @@ __all__ = [
     "ModelConfig",
     "TrialResult",
     "__version__",
+    "env",
     "get_map",
+    "parallel_env",
     "parse_map",
+    "raw_env",
     "run_trial",
 ]
+
+
+def _register() -> None:
+    from pettingzoo import register
+
+    register("parallel", "ccpp/CCPP-v0", entry_point="ccpp_env.env:parallel_env")
+    register("aec", "ccpp/CCPP-v0", entry_point="ccpp_env.env:env")
+
+
+_register()

@@ -1,0 +1,353 @@
+"""The PettingZoo ParallelEnv ``ccpp_v0``."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import Any
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from ccpp_env.config import ModelConfig
+from ccpp_env.core.dirt import REMAINING, init_dirt
+from ccpp_env.core.graph import build_graph
+from ccpp_env.core.metrics import init_metrics
+from ccpp_env.core.visit_order import init_visit_order
+from ccpp_env.core.world import Battery, init_world
+from ccpp_env.env.moves import N_ACTIONS, fill_action_masks, init_pilots, play_moves
+from ccpp_env.env.observations import observation_size, observe
+from ccpp_env.env.rendering import ansi_frame, rgb_frame
+from ccpp_env.simulation import initial_batteries
+from ccpp_env.trial import resolve_map
+
+ACTION_MODES = ("move",)
+RENDER_MODES = ("human", "rgb_array", "ansi")
+REWARDS = ("paper", "dirt", "dirt_energy")
+#: Keyword arguments of the env itself; every other keyword is a ModelConfig field.
+ENV_ARGUMENTS = (
+    "map_name", "map_str", "map_options", "legend", "n_agents", "action_mode", "max_cycles",
+    "render_mode", "flat_observation", "reward", "energy_weight", "requirement_penalty",
+    "obs_radius", "coarse_size",
+)  # fmt: skip
+
+
+class CCPPEnv(ParallelEnv):
+    """The continuous cooperative patrolling problem as a PettingZoo ParallelEnv, ``ccpp_v0``.
+
+    ## Description
+
+    The continuous cooperative patrolling problem of Wu, Sugiyama & Sugawara (2019): robots
+    share one charging base on a grid graph, dirt appears on every node v with probability P_v
+    per tick (eq. 1), moving costs battery (eqs. 3-5), and the fleet should keep the total dirt
+    D under a requirement D_req while spending as little energy C as possible (Sec. 3.4).
+    Every robot acts at every tick (``action_mode="move"``).
+
+    ## Action Space
+
+    ``Discrete(7)`` per robot: 0 STAY (clean the node, no energy), 1 NORTH, 2 SOUTH, 3 WEST,
+    4 EAST (one edge, B_cons energy), 5 RETURN (the env drives the robot home along a
+    shortest path, cleaning on the way, then charges it to full), 6 WAIT (rest at the base
+    this tick: no cleaning, no energy). ``action_mask`` marks the legal ones; an illegal
+    action is played as STAY. A move is legal only if the battery left after it still
+    reaches the base; when the battery just suffices the env takes the robot home itself
+    (``infos[agent]["forced_return"]``). While the env drives a robot only STAY is legal.
+
+    ## Observation Space
+
+    ``Dict(observation=Box(0, 1, (k,), float32), action_mask=Box(0, 1, (7,), int8))``, or the
+    ``Box`` alone with ``flat_observation=True``. ``observation`` holds, in this order
+    (x / (1 + x) squashes unbounded values):
+
+    | channels | content |
+    |---|---|
+    | 1-2 | row / (H - 1), column / (W - 1) of the robot |
+    | 3 | battery b / B_max |
+    | 4-6 | charging, at the base, driven home by the env (0 or 1) |
+    | 7 | requirement estimate: x / (1 + x), x = m EV / D_req, m nodes (eq. 9; 0 without D_req) |
+    | 8 | self-contribution Imp (eq. 12, U_f = 0) |
+    | next (2r+1)^2 | EL_t squashed, in the window of radius ``obs_radius`` = r around it |
+    | next (2r+1)^2 | other robots per cell / (n - 1) in that window |
+    | next (2r+1)^2 | 1 where the window cell is a wall or off the map |
+    | last c^2 | mean EL_t squashed over a c x c grid of blocks of the whole floor |
+
+    ``state()`` (``state_space``) is the global state for centralised critics: the squashed
+    true dirt L_t(v) and EL_t(v) of every cell (H x W each), then per robot its row, column
+    and battery, all in [0, 1].
+
+    ## Rewards
+
+    ``reward="paper"`` (default): L_t(i) - ``energy_weight`` E_t(i) - ``requirement_penalty``
+    max(0, D_t / D_req - 1), the dirt robot i vacuumed, its energy at a price, and a penalty
+    shared by all robots while the total dirt D_t exceeds D_req: least energy subject to
+    D <= D_req. ``"dirt"``: L_t(i). ``"dirt_energy"``: L_t(i) - ``energy_weight`` E_t(i).
+
+    ## Starting State
+
+    All robots at the base with full batteries (``initial_battery="staggered"`` staggers
+    them), no dirt, every node last cleaned at tick 0.
+
+    ## Episode End
+
+    No termination: the task is continuous. All robots are truncated after ``max_cycles``
+    ticks.
+
+    ## Information
+
+    ``infos[agent]``: ``tick``, ``ticks`` (ticks played by this step, 1), ``forced_return``,
+    ``window_closed`` (a 100-tick window just ended) with ``D`` and ``C`` of the last closed
+    window (eqs. 7-8; NaN before the first), ``dirt`` (D_t now) and ``energy`` (E_t(i)).
+
+    ## Arguments
+
+    | argument | default | meaning |
+    |---|---|---|
+    | ``map_name`` | ``"b"`` | paper map a-d, or a ``GridMap`` |
+    | ``map_str`` | None | an ASCII map instead (``legend`` adds dirt symbols) |
+    | ``n_agents`` | 20 | robots ``robot_0`` .. ``robot_{n-1}`` |
+    | ``action_mode`` | ``"move"`` | ``"move"`` (``"strategy"`` is not built yet) |
+    | ``max_cycles`` | 10000 | ticks per episode |
+    | ``render_mode`` | None | ``"human"`` (prints the ANSI frame), ``"rgb_array"``, ``"ansi"`` |
+    | ``flat_observation`` | False | observations without the action mask |
+    | ``reward`` | ``"paper"`` | see Rewards; ``energy_weight`` 0.01, ``requirement_penalty`` 1.0 |
+    | ``obs_radius``, ``coarse_size`` | 5, 8 | local window radius, coarse map size |
+    | any ``ModelConfig`` field | paper | e.g. ``b_max``, ``b_cons``, ``k_charge``, ``d_req`` |
+
+    ## Version History
+
+    * v0: move mode, observations, rewards and rendering.
+
+    Example:
+        >>> import ccpp_env
+        >>> env = ccpp_env.parallel_env(map_name="d", n_agents=3, max_cycles=50)
+        >>> observations, infos = env.reset(seed=0)
+        >>> while env.agents:
+        ...     actions = {a: env.action_space(a).sample(observations[a]["action_mask"])
+        ...                for a in env.agents}
+        ...     observations, rewards, terminations, truncations, infos = env.step(actions)
+        >>> infos["robot_0"]["tick"]
+        50
+    """
+
+    metadata = {
+        "name": "ccpp_v0",
+        "render_modes": list(RENDER_MODES),
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(self, **kwargs: Any) -> None:
+        self._settings = _settings(kwargs)
+        s = self._settings
+        self.grid_map = resolve_map(s["map_name"], s["map_str"], s["map_options"], s["legend"])
+        self.config = ModelConfig.from_options(n_agents=s["n_agents"], **s["model"])
+        self.d_req = self.config.d_req if self.config.d_req is not None else self.grid_map.d_req
+        self.render_mode = s["render_mode"]
+        self.max_cycles = s["max_cycles"]
+        self.graph = build_graph(self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base)
+        self.battery = Battery(self.config.b_max, self.config.b_cons, self.config.k_charge)
+        self.possible_agents = [f"robot_{i}" for i in range(self.config.n_agents)]
+        self.agents: list[str] = []
+        self._obs_size = observation_size(s["obs_radius"], s["coarse_size"])
+        self._rng: np.random.Generator | None = None
+
+    # ---------------------------------------------------------------- spaces
+    @functools.cache  # noqa: B019 - one space object per agent, as PettingZoo asks
+    def observation_space(self, agent: str) -> gymnasium.spaces.Space:
+        """The observation space (the same object for every call)."""
+        box = gymnasium.spaces.Box(0.0, 1.0, (self._obs_size,), np.float32)
+        if self._settings["flat_observation"]:
+            return box
+        mask = gymnasium.spaces.Box(0, 1, (N_ACTIONS,), np.int8)
+        return gymnasium.spaces.Dict({"observation": box, "action_mask": mask})
+
+    @functools.cache  # noqa: B019 - one space object per agent, as PettingZoo asks
+    def action_space(self, agent: str) -> gymnasium.spaces.Space:
+        """``Discrete(7)``, see the class docstring."""
+        return gymnasium.spaces.Discrete(N_ACTIONS)
+
+    @functools.cached_property
+    def state_space(self) -> gymnasium.spaces.Box:
+        """The global state's space (see ``state``)."""
+        size = 2 * self.grid_map.height * self.grid_map.width + 3 * self.config.n_agents
+        return gymnasium.spaces.Box(0.0, 1.0, (size,), np.float32)
+
+    # ---------------------------------------------------------------- dynamics
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Start an episode; ``seed`` reseeds the env's only random generator."""
+        if seed is not None or self._rng is None:
+            self._rng = np.random.default_rng(seed)
+        config, m = self.config, self.graph.p.shape[0]
+        self.world = init_world(config.n_agents, m, self.graph.base, initial_batteries(config))
+        self.dirt = init_dirt(self.graph.p, self._rng)
+        self.order = init_visit_order(self.graph.p)
+        self.metrics = init_metrics(config.window, 1)
+        self.pilots = init_pilots(config.n_agents)
+        self.recent = np.zeros((config.n_agents, config.t_l), dtype=np.int64)
+        self.recent_count = np.zeros(config.n_agents, dtype=np.int64)
+        self._masks = np.zeros((config.n_agents, N_ACTIONS), dtype=np.int8)
+        self._obs = np.zeros((config.n_agents, self._obs_size), dtype=np.float32)
+        self._last_window = (float("nan"), float("nan"))
+        self.agents = self.possible_agents[:]
+        return self._observations(), self._infos(window_closed=False)
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """Play one tick; agents missing from ``actions`` STAY."""
+        assert self._rng is not None, "call reset() before step()"
+        chosen = np.zeros(self.config.n_agents, dtype=np.int64)
+        for i, agent in enumerate(self.possible_agents):
+            action = actions.get(agent, 0)
+            chosen[i] = int(action) if 0 <= int(action) < N_ACTIONS else 0
+        closed = play_moves(
+            self.graph, self.world, self.dirt, self.order, self.battery, self.metrics,
+            self.pilots, self.recent, self.recent_count, chosen, self._rng,
+        )  # fmt: skip
+        if closed:
+            self._last_window = (float(self.metrics.D[0]), float(self.metrics.C[0]))
+        rewards = self._rewards()
+        truncated = self.tick >= self.max_cycles
+        observations, infos = self._observations(), self._infos(window_closed=closed)
+        terminations = dict.fromkeys(self.agents, False)
+        truncations = dict.fromkeys(self.agents, truncated)
+        if truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    @property
+    def tick(self) -> int:
+        """Ticks played in this episode."""
+        return int(self.world.clock[0])
+
+    def _rewards(self) -> dict[str, float]:
+        s, agents = self._settings, self.world.agents
+        vacuumed, energy = agents["vacuumed"].astype(float), agents["energy"]
+        reward = vacuumed.copy()
+        if s["reward"] in ("paper", "dirt_energy"):
+            reward -= s["energy_weight"] * energy
+        if s["reward"] == "paper" and self.d_req:
+            dirt = float(self.dirt.counters[REMAINING])
+            reward -= s["requirement_penalty"] * max(0.0, dirt / self.d_req - 1.0)
+        return {a: float(reward[i]) for i, a in enumerate(self.possible_agents)}
+
+    def _observations(self) -> dict[str, Any]:
+        cfg, s = self.config, self._settings
+        assert self._rng is not None
+        observe(
+            self.graph, self.world, self.pilots, self.recent, self.recent_count, cfg.b_max,
+            float(self.d_req or 0.0), cfg.n_range, cfg.t_s, s["obs_radius"], s["coarse_size"],
+            self._rng, self._obs,
+        )  # fmt: skip
+        fill_action_masks(self.graph, self.world, self.pilots, self.battery, self._masks)
+        if s["flat_observation"]:
+            return {a: self._obs[i].copy() for i, a in enumerate(self.possible_agents)}
+        return {
+            a: {"observation": self._obs[i].copy(), "action_mask": self._masks[i].copy()}
+            for i, a in enumerate(self.possible_agents)
+        }
+
+    def _infos(self, window_closed: bool) -> dict[str, dict[str, Any]]:
+        agents, pilots = self.world.agents, self.pilots
+        d, c = self._last_window
+        dirt = int(self.dirt.counters[REMAINING])
+        return {
+            a: {
+                "tick": self.tick,
+                "ticks": 1,
+                "forced_return": bool(pilots[i]["forced"]),
+                "window_closed": window_closed,
+                "D": d,
+                "C": c,
+                "dirt": dirt,
+                "energy": float(agents[i]["energy"]),
+            }  # fmt: skip
+            for i, a in enumerate(self.possible_agents)
+        }
+
+    def state(self) -> np.ndarray:
+        """The global state (see the class docstring)."""
+        grid, graph = self.grid_map, self.graph
+        cells = np.zeros((2, grid.height, grid.width), dtype=np.float32)
+        amount = self.dirt.amount.astype(np.float64)
+        el = graph.p * (self.tick - self.world.t_visit)
+        cells[0][graph.rc[:, 0], graph.rc[:, 1]] = amount / (1 + amount)
+        cells[1][graph.rc[:, 0], graph.rc[:, 1]] = el / (1 + el)
+        agents = self.world.agents
+        rc = graph.rc[agents["position"]]
+        robots = np.stack(
+            [
+                rc[:, 0] / max(grid.height - 1, 1),
+                rc[:, 1] / max(grid.width - 1, 1),
+                agents["battery"] / self.config.b_max,
+            ],
+            axis=1,
+        )
+        return np.concatenate([cells.ravel(), robots.ravel()]).astype(np.float32)
+
+    # ---------------------------------------------------------------- rendering
+    def render(self) -> np.ndarray | str | None:
+        """Render the current tick in ``render_mode`` (``human`` prints the ANSI frame)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without a render_mode; pass render_mode=...")
+            return None
+        positions = self.world.agents["position"]
+        args = (self.grid_map.floor, self.graph.rc, self.dirt.amount, self.grid_map.base)
+        if self.render_mode == "rgb_array":
+            battery = self.world.agents["battery"] / self.config.b_max
+            return rgb_frame(*args, positions, np.clip(battery, 0.0, 1.0))
+        frame = ansi_frame(*args, positions)
+        if self.render_mode == "ansi":
+            return frame
+        print(f"tick {self.tick}\n{frame}\n")
+        return None
+
+    def close(self) -> None:
+        """Nothing to release (rendering opens no window)."""
+
+
+def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """Split and validate the keyword arguments of the env."""
+    defaults: dict[str, Any] = {
+        "map_name": "b", "map_str": None, "map_options": None, "legend": None, "n_agents": 20,
+        "action_mode": "move", "max_cycles": 10_000, "render_mode": None,
+        "flat_observation": False, "reward": "paper", "energy_weight": 0.01,
+        "requirement_penalty": 1.0, "obs_radius": 5, "coarse_size": 8,
+    }  # fmt: skip
+    fields = {f.name for f in dataclasses.fields(ModelConfig)}
+    unknown = sorted(set(kwargs) - set(ENV_ARGUMENTS) - fields)
+    if unknown:
+        raise TypeError(
+            f"unknown argument(s) {', '.join(unknown)}; the env takes {', '.join(ENV_ARGUMENTS)}"
+            " and any ModelConfig field"
+        )
+    settings = {**defaults, **{k: v for k, v in kwargs.items() if k in ENV_ARGUMENTS}}
+    settings["model"] = {k: v for k, v in kwargs.items() if k in fields - set(ENV_ARGUMENTS)}
+    if settings["action_mode"] not in ACTION_MODES:
+        raise ValueError(
+            f"action_mode={settings['action_mode']!r} is not valid; choose one of "
+            f"{', '.join(ACTION_MODES)}"
+        )
+    if settings["reward"] not in REWARDS:
+        raise ValueError(
+            f"reward={settings['reward']!r} is not valid; choose one of {', '.join(REWARDS)}"
+        )
+    if settings["render_mode"] not in (None, *RENDER_MODES):
+        raise ValueError(
+            f"render_mode={settings['render_mode']!r} is not valid; choose None or one of "
+            f"{', '.join(RENDER_MODES)}"
+        )
+    for name in ("max_cycles", "obs_radius", "coarse_size"):
+        value = settings[name]
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= 1")
+    for name in ("energy_weight", "requirement_penalty"):
+        value = settings[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
+            raise ValueError(f"{name}={value!r} is not valid; it must be a number >= 0")
+    if not isinstance(settings["flat_observation"], bool):
+        raise TypeError(f"flat_observation={settings['flat_observation']!r} must be a bool")
+    return settings

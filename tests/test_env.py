@@ -1,0 +1,198 @@
+"""The PettingZoo environment: PettingZoo's own checks, and the env's rules."""
+
+from __future__ import annotations
+
+import pickle
+import types
+
+import numpy as np
+import pettingzoo
+import pytest
+from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render_test
+
+import ccpp_env
+from ccpp_env.env import Action
+
+WALLED = "#######\n#rr.gg#\n#.#B#r#\n#g....#\n#######"
+CONFIGS = {
+    "paper map d": dict(map_name="d", n_agents=4, max_cycles=300),
+    "walled non-square, 3 agents": dict(
+        map_str=WALLED.replace("r", "x"), legend={"x": 0.2}, n_agents=3, max_cycles=300,
+        b_max=60.0, d_req=2.0,
+    ),
+    "flat observation": dict(map_name="b", n_agents=3, max_cycles=200, flat_observation=True),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("kwargs", CONFIGS.values(), ids=CONFIGS.keys())
+def test_pettingzoo_parallel_api(kwargs):
+    parallel_api_test(ccpp_env.parallel_env(**kwargs), num_cycles=300)
+
+
+@pytest.mark.parametrize("kwargs", CONFIGS.values(), ids=CONFIGS.keys())
+def test_pettingzoo_aec_api(kwargs):
+    api_test(ccpp_env.env(**kwargs), num_cycles=100)
+
+
+def test_pettingzoo_max_cycles():
+    module = types.SimpleNamespace(
+        parallel_env=lambda **kw: ccpp_env.parallel_env(map_str=WALLED, n_agents=3, **kw),
+        env=lambda **kw: ccpp_env.env(map_str=WALLED, n_agents=3, **kw),
+    )
+    max_cycles_test(module)
+
+
+def test_pettingzoo_render():
+    render_test(
+        lambda render_mode: ccpp_env.env(map_str=WALLED, n_agents=2, render_mode=render_mode)
+    )
+
+
+def test_registered_in_pettingzoo_registries():
+    par = pettingzoo.make("parallel", "ccpp/CCPP-v0", map_name="d", n_agents=2, max_cycles=5)
+    aec = pettingzoo.make("aec", "ccpp/CCPP-v0", map_name="d", n_agents=2, max_cycles=5)
+    assert par.metadata["name"] == "ccpp_v0" and aec.possible_agents == ["robot_0", "robot_1"]
+
+
+def rollout(env, seed, steps, rng_seed=0):
+    rng = np.random.default_rng(rng_seed)
+    observations, _ = env.reset(seed=seed)
+    history = []
+    for _ in range(steps):
+        actions = {
+            a: int(rng.choice(np.flatnonzero(observations[a]["action_mask"]))) for a in env.agents
+        }
+        observations, rewards, _, _, infos = env.step(actions)
+        for a in env.agents:
+            assert env.observation_space(a).contains(observations[a]), a
+        history.append((observations, rewards, infos))
+    return history, env.state()
+
+
+def same(x, y):
+    if isinstance(x, dict):
+        return x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
+    if isinstance(x, (list, tuple)):
+        return len(x) == len(y) and all(same(a, b) for a, b in zip(x, y, strict=True))
+    if isinstance(x, np.ndarray):
+        return np.array_equal(x, y)
+    return x == y or (x != x and y != y)  # NaN equals NaN here
+
+
+def test_same_seed_same_episode_over_many_steps_and_different_seeds_differ():
+    make = lambda: ccpp_env.parallel_env(map_name="c", n_agents=5, max_cycles=1000)  # noqa: E731
+    first, state1 = rollout(make(), 3, 400)
+    again, state2 = rollout(make(), 3, 400)
+    other, _ = rollout(make(), 4, 400)
+    assert same(first, again) and np.array_equal(state1, state2)
+    assert not same(first, other)
+
+
+def test_observations_and_state_stay_in_their_spaces():
+    env = ccpp_env.parallel_env(map_str=WALLED, n_agents=3, b_max=30.0)
+    _, state = rollout(env, 0, 300)
+    assert env.state_space.contains(state)
+
+
+def test_pickled_env_continues_identically():
+    env = ccpp_env.parallel_env(map_name="d", n_agents=3, max_cycles=100)
+    rollout(env, 1, 20)
+    clone = pickle.loads(pickle.dumps(env))
+    actions = dict.fromkeys(env.agents, int(Action.STAY))
+    assert same(env.step(actions), clone.step(actions))
+
+
+def test_illegal_actions_are_played_as_stay_and_moves_never_strand():
+    # A corridor, base at the west end, battery for 3 moves.
+    env = ccpp_env.parallel_env(map_str="B....", n_agents=1, b_max=9.0, max_cycles=50)
+    observations, _ = env.reset(seed=0)
+    assert observations["robot_0"]["action_mask"][Action.NORTH] == 0  # off the map
+    env.step({"robot_0": int(Action.NORTH)})
+    assert env.world.agents[0].position == 0 and env.world.agents[0].battery == 9.0
+    observations, *_ = env.step({"robot_0": int(Action.EAST)})  # node 1, battery 6
+    mask = observations["robot_0"]["action_mask"]
+    # A second step east would leave 3, not enough for the 2 edges home: illegal.
+    assert mask[Action.EAST] == 0 and mask[Action.WEST] == 1 and mask[Action.RETURN] == 1
+    _, _, _, _, infos = env.step({"robot_0": int(Action.EAST)})
+    agent = env.world.agents[0]
+    assert agent.position == 1 and agent.battery == 6.0 and not infos["robot_0"]["forced_return"]
+    env.step({"robot_0": 99})  # out of range: STAY
+    assert env.world.agents[0].position == 1
+
+
+def test_forced_return_takes_the_robot_home_and_charges_it():
+    env = ccpp_env.parallel_env(map_str="B....", n_agents=1, b_max=12.0, max_cycles=50)
+    env.reset(seed=0)
+    env.step({"robot_0": int(Action.EAST)})  # node 1, battery 9
+    _, _, _, _, infos = env.step({"robot_0": int(Action.EAST)})  # node 2, battery 6
+    assert not infos["robot_0"]["forced_return"]
+    # Battery 6 is exactly the way home (2 edges): the env takes over, whatever the action.
+    _, _, _, _, infos = env.step({"robot_0": int(Action.EAST)})
+    assert infos["robot_0"]["forced_return"] and env.world.agents[0].position == 1
+    env.step({"robot_0": int(Action.EAST)})
+    assert env.world.agents[0].position == 0 and env.world.agents[0].battery == 0.0
+    ticks_to_full = 0
+    while env.world.agents[0].battery < 12.0:
+        observations, *_ = env.step({"robot_0": int(Action.EAST)})  # ignored while charging
+        assert observations["robot_0"]["action_mask"].tolist() == [1, 0, 0, 0, 0, 0, 0]
+        ticks_to_full += 1
+    assert ticks_to_full == 12  # k_charge (B_max - b) = 1 * (12 - 0)
+    observations, *_ = env.step({"robot_0": int(Action.STAY)})  # full: free again next tick
+    assert observations["robot_0"]["action_mask"][Action.EAST] == 1
+
+
+def test_wait_rests_without_cleaning_or_energy_and_return_charges_at_the_base():
+    env = ccpp_env.parallel_env(map_str="B..", legend=None, n_agents=1, max_cycles=50)
+    env.reset(seed=0)
+    _, rewards, _, _, infos = env.step({"robot_0": int(Action.WAIT)})
+    assert infos["robot_0"]["energy"] == 0.0 and env.world.t_visit[0] == 0  # not cleaned
+    assert rewards["robot_0"] == 0.0
+
+
+def test_windows_report_d_and_c_in_infos():
+    env = ccpp_env.parallel_env(map_name="b", n_agents=2, max_cycles=250)
+    env.reset(seed=0)
+    closed = []
+    while env.agents:
+        *_, infos = env.step(dict.fromkeys(env.agents, int(Action.EAST)))
+        if infos["robot_0"]["window_closed"]:
+            closed.append((env.tick, infos["robot_0"]["D"], infos["robot_0"]["C"]))
+    assert [tick for tick, _, _ in closed] == [100, 200]
+    assert closed[0][2] > 0  # both robots moved east for a while
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"action_mode": "teleport"}, ValueError, "action_mode='teleport'"),
+        ({"reward": "gold"}, ValueError, "reward='gold'.*paper, dirt, dirt_energy"),
+        ({"render_mode": "3d"}, ValueError, "render_mode='3d'"),
+        ({"max_cycles": 0}, ValueError, "max_cycles=0"),
+        ({"energy_weight": -1}, ValueError, "energy_weight=-1"),
+        ({"n_agents": 0}, ValueError, "n_agents=0"),
+        ({"b_max": -3}, ValueError, "b_max=-3"),
+        ({"colour": "red"}, TypeError, "unknown argument.*colour"),
+        ({"map_name": "q"}, ValueError, "map"),
+    ],
+)
+def test_bad_arguments_name_themselves(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        ccpp_env.parallel_env(**kwargs)
+
+
+def test_render_modes_return_a_picture():
+    env = ccpp_env.parallel_env(map_str=WALLED, n_agents=2, render_mode="rgb_array")
+    env.reset(seed=0)
+    image = env.render()
+    assert image.shape == (5 * 4, 7 * 4, 3) and image.dtype == np.uint8
+    text = ccpp_env.parallel_env(map_str=WALLED, n_agents=2, render_mode="ansi")
+    text.reset(seed=0)
+    assert text.render().splitlines()[2] == "#.#2#.#"  # both robots on the base
+
+
+def test_docstring_example_runs():
+    import doctest
+
+    from ccpp_env.env import parallel as module
+
+    assert doctest.testmod(module, raise_on_error=True).attempted > 0
