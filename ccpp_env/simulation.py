@@ -37,10 +37,13 @@ def run_ticks(
     n = world.agents.shape[0]
     kinds = np.empty(n, dtype=np.int64)
     nodes = np.empty(n, dtype=np.int64)
+    choices = np.full(n, -1, dtype=np.int64)  # the scripted agents decide themselves
+    planned = np.zeros(n, dtype=np.bool_)
     for _ in range(n_ticks):
         t = world.clock[0] + 1
         arrive_dirt(dirt, t, rng)
-        plan_fleet(t, graph, rows, world, order, fleet, params, rng, kinds, nodes)
+        planned[:] = False
+        plan_fleet(t, graph, rows, world, order, fleet, params, rng, kinds, nodes, choices, planned)
         energy = step_world(world, dirt, order, battery, kinds, nodes, t)
         record_tick(fleet, world, params)
         accumulate_metrics(metrics, dirt.counters[REMAINING], energy)

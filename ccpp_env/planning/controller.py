@@ -25,8 +25,12 @@ from ccpp_env.planning.fleet import (
     AMTDS,
     AMTDS_ESC,
     CHARGING,
+    CHOICE_NONE,
+    CHOICE_RETURN,
+    CHOICE_WAIT,
     DECIDE,
     DOCK_CHECK,
+    EXTERNAL,
     HOME_BATTERY,
     HOME_RETURN,
     NO_CHECK,
@@ -179,6 +183,32 @@ def _begin_trip(planner: np.record, target: int, strategy: int, kind: int) -> No
     planner.trip_energy = 0.0
 
 
+@inline_kernel
+def _external_target(
+    choice: int,
+    i: int,
+    now: int,
+    graph: Graph,
+    rows: ClassRows,
+    world: World,
+    order: VisitOrder,
+    fleet: Fleet,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> tuple[int, int, int]:
+    """(strategy, target, trip kind) for an external choice of R/PGS/RS/BNPS or RETURN."""
+    agent, planner = world.agents[i], fleet.planners[i]
+    if choice == CHOICE_RETURN:
+        return -1, graph.base, HOME_RETURN
+    strategy = choice - 1
+    target = choose_target(
+        strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params, rng
+    )
+    if not can_reach(graph, agent.battery, params.b_cons, agent.position, target):
+        return strategy, graph.base, HOME_BATTERY
+    return strategy, target, PATROL
+
+
 @kernel
 def plan_fleet(
     t: int,
@@ -191,23 +221,38 @@ def plan_fleet(
     rng: np.random.Generator,
     kinds: np.ndarray,
     nodes: np.ndarray,
-) -> None:
+    choices: np.ndarray,
+    planned: np.ndarray,
+) -> int:
     """Plan tick t for every agent into ``kinds`` (MOVE/CHARGE/REST) and ``nodes`` (where).
 
     All agents plan before any moves, at time t - 1: from the state at the end of tick t - 1,
     with EL_{t-1} (so at the first decisions, time 0, every EL is 0; option ``el_time``). Each
-    agent's
-    state machine runs top to bottom: finish charging, finish resting, finish a trip, decide
-    (with the Wait and docking checks), then move on (with the Return check).
+    agent's state machine runs top to bottom: finish charging, finish resting, finish a trip,
+    decide (with the Wait and docking checks), then move on (with the Return check).
+
+    With the ``EXTERNAL`` controller the decisions and the Return checks ("checkpoints", when
+    b < k_return B_max after every T_check ticks of moving) take ``choices[i]`` (``CHOICE_*``)
+    instead; an agent without one is left unplanned and marked ``awaiting``. Agents with
+    ``planned[i]`` set were planned by an earlier call for the same tick and are skipped.
+
+    Returns:
+        The number of agents awaiting a choice (0: every agent is planned for tick t).
     """
     agents, t_visit = world.agents, world.t_visit
     now = t - params.el_lag  # the decision time: t - 1 by default
     b_max = params.b_max
+    external = params.controller == EXTERNAL
+    n_awaiting = 0
     for i in range(agents.shape[0]):
+        if planned[i]:
+            continue
         agent = agents[i]
         planner = fleet.planners[i]
         pos = agent.position
         kinds[i], nodes[i] = REST, pos
+        planned[i] = True
+        choice = CHOICE_NONE
         if planner.mode == CHARGING:
             if agent.battery < b_max:
                 kinds[i] = CHARGE
@@ -229,7 +274,7 @@ def plan_fleet(
                 planner.rest_run += 1
                 fleet.stats[i, STAT_REST_TICKS] += 1
                 continue
-            planner.pending = planner.rest_kind
+            planner.pending = planner.rest_kind if not external else NO_CHECK
             planner.mode = DECIDE
         if planner.mode == TRAVEL and pos == planner.target:
             _finish_trip(planner, fleet.q[i], params)
@@ -240,16 +285,41 @@ def plan_fleet(
                 continue
             planner.mode = DECIDE
         if planner.mode == DECIDE:
-            if params.controller >= AMTDS:
-                strategy = select_strategy(fleet.q[i], params.epsilon, rng)
+            if external:
+                choice = choices[i]
+                if choice == CHOICE_NONE:
+                    planner.awaiting, planner.checkpoint = True, False
+                    planned[i] = False
+                    n_awaiting += 1
+                    continue
+                choices[i] = CHOICE_NONE
+                planner.awaiting = False
+                at_base = pos == graph.base
+                if choice == CHOICE_WAIT and at_base:
+                    if _start_rest(planner, fleet.stats, i, WAIT_CHECK, params.t_wait, params):
+                        continue
+                if choice == CHOICE_RETURN and at_base and agent.battery < b_max:
+                    planner.mode = CHARGING
+                    kinds[i] = CHARGE
+                    continue
+                legal_return = choice == CHOICE_RETURN and not at_base
+                if not (1 <= choice <= 4 or legal_return):
+                    kinds[i] = MOVE  # no-op or illegal: stay one tick, decide again
+                    continue
+                strategy, target, kind = _external_target(
+                    choice, i, now, graph, rows, world, order, fleet, params, rng
+                )
             else:
-                strategy = params.controller
-            target = choose_target(
-                strategy, i, now, graph, rows, agents, t_visit, order, planner, params, rng
-            )
-            kind = PATROL
-            if not can_reach(graph, agent.battery, params.b_cons, pos, target):
-                target, kind = graph.base, HOME_BATTERY
+                if params.controller >= AMTDS:
+                    strategy = select_strategy(fleet.q[i], params.epsilon, rng)
+                else:
+                    strategy = params.controller
+                target = choose_target(
+                    strategy, i, now, graph, rows, agents, t_visit, order, planner, params, rng
+                )
+                kind = PATROL
+                if not can_reach(graph, agent.battery, params.b_cons, pos, target):
+                    target, kind = graph.base, HOME_BATTERY
             pending = planner.pending
             planner.pending = NO_CHECK
             if pending != NO_CHECK and target != pos:
@@ -270,28 +340,51 @@ def plan_fleet(
                 fleet.stats[i, STAT_TRIPS] += 1
                 fleet.selections[i, strategy] += 1
             else:
-                fleet.stats[i, STAT_FORCED_HOME] += 1
+                fleet.stats[i, STAT_FORCED_HOME if kind == HOME_BATTERY else STAT_RETURNS] += 1
         # TRAVEL: the Return check every T_check ticks of moving, then one GPG step.
         if (
             params.use_return
             and planner.trip_kind == PATROL
             and planner.moved_since_charge >= planner.next_check
         ):
+            low = agent.battery < params.k_return * b_max
+            if external and low:
+                choice = choices[i]
+                if choice == CHOICE_NONE:
+                    planner.awaiting, planner.checkpoint = True, True
+                    planned[i] = False
+                    n_awaiting += 1
+                    continue
+                choices[i] = CHOICE_NONE
+                planner.awaiting = False
             while planner.next_check <= planner.moved_since_charge:
                 planner.next_check += params.t_check
-            if agent.battery < params.k_return * b_max and wants_to_save(
-                i, now, planner.target, graph, world, fleet, params, rng
+            if external and low and (1 <= choice <= 4 or choice == CHOICE_RETURN):
+                strategy, target, kind = _external_target(
+                    choice, i, now, graph, rows, world, order, fleet, params, rng
+                )
+                _begin_trip(planner, target, strategy, kind)
+                if kind == PATROL:
+                    fleet.stats[i, STAT_TRIPS] += 1
+                    fleet.selections[i, strategy] += 1
+                else:
+                    fleet.stats[i, STAT_FORCED_HOME if kind == HOME_BATTERY else STAT_RETURNS] += 1
+            elif (
+                not external
+                and low
+                and wants_to_save(i, now, planner.target, graph, world, fleet, params, rng)
             ):
                 fleet.stats[i, STAT_RETURNS] += 1
                 planner.target = graph.base
                 planner.trip_kind = HOME_RETURN
-                if pos == graph.base:
-                    planner.mode = CHARGING
-                    planner.dock_after_charge = params.dock
-                    kinds[i] = CHARGE
-                    continue
+            if planner.target == pos:  # a Return from the base itself: charge now
+                planner.mode = CHARGING
+                planner.dock_after_charge = planner.trip_kind == HOME_RETURN and params.dock
+                kinds[i] = CHARGE
+                continue
         kinds[i] = MOVE
         nodes[i] = next_step(graph, t_visit, now, pos, planner.target, params.path_rule, rng)
+    return n_awaiting
 
 
 @kernel

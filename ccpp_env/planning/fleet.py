@@ -11,6 +11,14 @@ from ccpp_env.core.jit import record_dtype
 # Controllers: a fixed target strategy (R, PGS, RS, BNPS = 0..3) or a meta-strategy.
 AMTDS = 4  #: Q-learning over the four strategies, reward dirt per tick ([2], [recon])
 AMTDS_ESC = 5  #: AMTDS/ESC, reward eq. (14): dirt per energy per tick
+EXTERNAL = 6  #: decisions come from outside (the env's strategy mode), see ``CHOICE_*``
+
+# External choices (``choices`` of ``plan_fleet``); -1 means "not given yet".
+CHOICE_NONE = -1
+CHOICE_NOOP = 0  #: at a checkpoint: go on with the trip; at a decision: stay one tick
+CHOICE_RETURN = 5  #: go home (cleaning on the way) and charge to full
+CHOICE_WAIT = 6  #: rest T_wait ticks at the base (only at the base)
+#: Choices 1..4 are the target strategies R, PGS, RS, BNPS (strategy = choice - 1).
 
 # Agent modes.
 TRAVEL = 0  #: moving along a GPG path to ``target``
@@ -95,6 +103,8 @@ PLANNER_DTYPE = record_dtype(
         ("rest_kind", np.int64),  # WAIT_CHECK or DOCK_CHECK: what the running rest is
         ("rest_run", np.int64),  # ticks rested without a break (for max_rest)
         ("theta", np.float64),  # BNPS threshold, NaN while unset
+        ("awaiting", np.bool_),  # EXTERNAL: waits for a choice before it can plan this tick
+        ("checkpoint", np.bool_),  # EXTERNAL: the awaited choice is a mid-trip checkpoint
     ]
 )
 
