@@ -39,11 +39,15 @@ def run_ticks(
     nodes = np.empty(n, dtype=np.int64)
     choices = np.full(n, -1, dtype=np.int64)  # the scripted agents decide themselves
     planned = np.zeros(n, dtype=np.bool_)
+    presets = np.full(n, -1, dtype=np.int64)
     for _ in range(n_ticks):
         t = world.clock[0] + 1
         arrive_dirt(dirt, t, rng)
         planned[:] = False
-        plan_fleet(t, graph, rows, world, order, fleet, params, rng, kinds, nodes, choices, planned)
+        plan_fleet(
+            t, graph, rows, world, order, fleet, params, rng, kinds, nodes, choices, planned,
+            presets, False,
+        )  # fmt: skip
         energy = step_world(world, dirt, order, battery, kinds, nodes, t)
         record_tick(fleet, world, params)
         accumulate_metrics(metrics, dirt.counters[REMAINING], energy)

@@ -14,7 +14,6 @@ import numpy as np
 from ccpp_env.core.graph import Graph
 from ccpp_env.core.jit import borrow, kernel
 from ccpp_env.core.world import World
-from ccpp_env.env.moves import CHARGING, HOMING
 from ccpp_env.planning.energy_saving import estimate_requirement, importance, past_rates
 from ccpp_env.planning.strategies import expected_dirt
 
@@ -25,7 +24,7 @@ SCALARS = (
     "battery",  # b / B_max
     "charging",  # 1 while charging at the base
     "at_base",  # 1 on the base node
-    "homing",  # 1 while the env drives the robot home (RETURN or forced)
+    "homing",  # 1 while the robot is on its way home to charge (RETURN or the battery)
     "requirement",  # x / (1 + x) with x = |V| EV / D_req (eq. 9); 0 without a D_req
     "importance",  # Imp (eq. 12) from the last T_s and T_l moving ticks
 )
@@ -48,7 +47,8 @@ def _squash(x: float) -> float:
 def observe(
     graph: Graph,
     world: World,
-    pilots: np.ndarray,
+    charging: np.ndarray,
+    homing: np.ndarray,
     recent: np.ndarray,
     recent_count: np.ndarray,
     b_max: float,
@@ -87,12 +87,13 @@ def observe(
         row[0] = r0 / max(height - 1, 1)
         row[1] = c0 / max(width - 1, 1)
         row[2] = agent.battery / b_max
-        row[3] = pilots[i].mode == CHARGING
+        row[3] = charging[i]
         row[4] = pos == graph.base
-        row[5] = pilots[i].mode == HOMING
+        row[5] = homing[i]
         ev = estimate_requirement(
-            world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, n_range, rng
-        )
+            world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, n_range, rng,
+            True, True,
+        )  # fmt: skip
         row[6] = _squash(m * ev / d_req) if d_req > 0.0 else 0.0
         u_s, u_l = past_rates(recent[i], recent_count[i], t_s, recent.shape[1])
         row[7] = importance(u_s, 0.0, u_l)

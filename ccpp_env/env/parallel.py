@@ -11,25 +11,21 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from ccpp_env.config import ModelConfig
-from ccpp_env.core.dirt import REMAINING, init_dirt
+from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
-from ccpp_env.core.metrics import init_metrics
-from ccpp_env.core.visit_order import init_visit_order
-from ccpp_env.core.world import Battery, init_world
-from ccpp_env.env.moves import N_ACTIONS, fill_action_masks, init_pilots, play_moves
+from ccpp_env.env.drivers import MoveDriver, StrategyDriver
 from ccpp_env.env.observations import observation_size, observe
 from ccpp_env.env.rendering import ansi_frame, rgb_frame
-from ccpp_env.simulation import initial_batteries
 from ccpp_env.trial import resolve_map
 
-ACTION_MODES = ("move",)
+ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")
 REWARDS = ("paper", "dirt", "dirt_energy")
 #: Keyword arguments of the env itself; every other keyword is a ModelConfig field.
 ENV_ARGUMENTS = (
     "map_name", "map_str", "map_options", "legend", "n_agents", "action_mode", "max_cycles",
     "render_mode", "flat_observation", "reward", "energy_weight", "requirement_penalty",
-    "obs_radius", "coarse_size",
+    "obs_radius", "coarse_size", "sequential_decisions",
 )  # fmt: skip
 
 
@@ -145,8 +141,12 @@ class CCPPEnv(ParallelEnv):
         self.d_req = self.config.d_req if self.config.d_req is not None else self.grid_map.d_req
         self.render_mode = s["render_mode"]
         self.max_cycles = s["max_cycles"]
+        self.action_mode = s["action_mode"]
         self.graph = build_graph(self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base)
-        self.battery = Battery(self.config.b_max, self.config.b_cons, self.config.k_charge)
+        driver = MoveDriver if self.action_mode == "move" else StrategyDriver
+        self._driver = driver(self.graph, self.config, float(self.d_req or 0.0), self.max_cycles)
+        if isinstance(self._driver, StrategyDriver):
+            self._driver.one_at_a_time = s["sequential_decisions"]
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_agents)]
         self.agents: list[str] = []
         self._obs_size = observation_size(s["obs_radius"], s["coarse_size"])
@@ -159,13 +159,13 @@ class CCPPEnv(ParallelEnv):
         box = gymnasium.spaces.Box(0.0, 1.0, (self._obs_size,), np.float32)
         if self._settings["flat_observation"]:
             return box
-        mask = gymnasium.spaces.Box(0, 1, (N_ACTIONS,), np.int8)
+        mask = gymnasium.spaces.Box(0, 1, (self._driver.n_actions,), np.int8)
         return gymnasium.spaces.Dict({"observation": box, "action_mask": mask})
 
     @functools.cache  # noqa: B019 - one space object per agent, as PettingZoo asks
     def action_space(self, agent: str) -> gymnasium.spaces.Space:
         """``Discrete(7)``, see the class docstring."""
-        return gymnasium.spaces.Discrete(N_ACTIONS)
+        return gymnasium.spaces.Discrete(self._driver.n_actions)
 
     @functools.cached_property
     def state_space(self) -> gymnasium.spaces.Box:
@@ -177,39 +177,37 @@ class CCPPEnv(ParallelEnv):
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
-        """Start an episode; ``seed`` reseeds the env's only random generator."""
+        """Start an episode; ``seed`` reseeds the env's random generators.
+
+        The simulation draws from ``default_rng(seed)``, as ``run_trial`` does; observations
+        (the sample of eq. 9) from a generator spawned from the same seed.
+        """
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
-        config, m = self.config, self.graph.p.shape[0]
-        self.world = init_world(config.n_agents, m, self.graph.base, initial_batteries(config))
-        self.dirt = init_dirt(self.graph.p, self._rng)
-        self.order = init_visit_order(self.graph.p)
-        self.metrics = init_metrics(config.window, 1)
-        self.pilots = init_pilots(config.n_agents)
-        self.recent = np.zeros((config.n_agents, config.t_l), dtype=np.int64)
-        self.recent_count = np.zeros(config.n_agents, dtype=np.int64)
-        self._masks = np.zeros((config.n_agents, N_ACTIONS), dtype=np.int8)
-        self._obs = np.zeros((config.n_agents, self._obs_size), dtype=np.float32)
+            self._obs_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
+        n = self.config.n_agents
+        self._masks = np.zeros((n, self._driver.n_actions), dtype=np.int8)
+        self._obs = np.zeros((n, self._obs_size), dtype=np.float32)
+        self._windows_seen = 0
         self._last_window = (float("nan"), float("nan"))
+        self._driver.reset(self._rng)
         self.agents = self.possible_agents[:]
-        return self._observations(), self._infos(window_closed=False)
+        return self._observations(), self._infos(ticks=0, windows=[])
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        """Play one tick; agents missing from ``actions`` STAY."""
+        """Play one tick (move mode) or up to the next decision (strategy mode).
+
+        Agents missing from ``actions``, and actions out of range, count as action 0.
+        """
         assert self._rng is not None, "call reset() before step()"
         chosen = np.zeros(self.config.n_agents, dtype=np.int64)
         for i, agent in enumerate(self.possible_agents):
-            action = actions.get(agent, 0)
-            chosen[i] = int(action) if 0 <= int(action) < N_ACTIONS else 0
-        closed = play_moves(
-            self.graph, self.world, self.dirt, self.order, self.battery, self.metrics,
-            self.pilots, self.recent, self.recent_count, chosen, self._rng,
-        )  # fmt: skip
-        if closed:
-            self._last_window = (float(self.metrics.D[0]), float(self.metrics.C[0]))
-        rewards = self._rewards()
+            action = int(actions.get(agent, 0))
+            chosen[i] = action if 0 <= action < self._driver.n_actions else 0
+        gains, ticks = self._driver.step(chosen, self.max_cycles - self.tick)
+        rewards = self._rewards(gains)
         truncated = self.tick >= self.max_cycles
-        observations, infos = self._observations(), self._infos(window_closed=closed)
+        observations, infos = self._observations(), self._infos(ticks, self._new_windows())
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, truncated)
         if truncated:
@@ -221,28 +219,50 @@ class CCPPEnv(ParallelEnv):
     @property
     def tick(self) -> int:
         """Ticks played in this episode."""
-        return int(self.world.clock[0])
+        return self._driver.tick
 
-    def _rewards(self) -> dict[str, float]:
-        s, agents = self._settings, self.world.agents
-        vacuumed, energy = agents["vacuumed"].astype(float), agents["energy"]
-        reward = vacuumed.copy()
+    @property
+    def world(self) -> Any:
+        """The world state of the running episode (positions, batteries, visit times)."""
+        return self._driver.world
+
+    @property
+    def driver(self) -> Any:
+        """The running episode's full state (``ccpp_env.env.drivers``), for scripted policies."""
+        return self._driver
+
+    def _new_windows(self) -> list[tuple[float, float]]:
+        metrics = self._driver.metrics
+        closed = int(metrics.window[0]["n_closed"])
+        windows = [
+            (float(metrics.D[k % len(metrics.D)]), float(metrics.C[k % len(metrics.C)]))
+            for k in range(self._windows_seen, closed)
+        ]
+        self._windows_seen = closed
+        if windows:
+            self._last_window = windows[-1]
+        return windows
+
+    def _rewards(self, gains: np.ndarray) -> dict[str, float]:
+        s = self._settings
+        reward = gains[:, 0].copy()
         if s["reward"] in ("paper", "dirt_energy"):
-            reward -= s["energy_weight"] * energy
-        if s["reward"] == "paper" and self.d_req:
-            dirt = float(self.dirt.counters[REMAINING])
-            reward -= s["requirement_penalty"] * max(0.0, dirt / self.d_req - 1.0)
+            reward -= s["energy_weight"] * gains[:, 1]
+        if s["reward"] == "paper":
+            reward -= s["requirement_penalty"] * gains[:, 2]
         return {a: float(reward[i]) for i, a in enumerate(self.possible_agents)}
 
     def _observations(self) -> dict[str, Any]:
-        cfg, s = self.config, self._settings
+        cfg, s, driver = self.config, self._settings, self._driver
         assert self._rng is not None
+        charging, homing = driver.status()
+        recent, recent_count = driver.history()
         observe(
-            self.graph, self.world, self.pilots, self.recent, self.recent_count, cfg.b_max,
+            self.graph, driver.world, charging, homing, recent, recent_count, cfg.b_max,
             float(self.d_req or 0.0), cfg.n_range, cfg.t_s, s["obs_radius"], s["coarse_size"],
-            self._rng, self._obs,
+            self._obs_rng, self._obs,
         )  # fmt: skip
-        fill_action_masks(self.graph, self.world, self.pilots, self.battery, self._masks)
+        driver.masks(self._masks)
         if s["flat_observation"]:
             return {a: self._obs[i].copy() for i, a in enumerate(self.possible_agents)}
         return {
@@ -250,16 +270,17 @@ class CCPPEnv(ParallelEnv):
             for i, a in enumerate(self.possible_agents)
         }
 
-    def _infos(self, window_closed: bool) -> dict[str, dict[str, Any]]:
-        agents, pilots = self.world.agents, self.pilots
+    def _infos(self, ticks: int, windows: list[tuple[float, float]]) -> dict[str, dict[str, Any]]:
+        agents, forced = self._driver.world.agents, self._driver.forced()
         d, c = self._last_window
-        dirt = int(self.dirt.counters[REMAINING])
+        dirt = int(self._driver.dirt.counters[REMAINING])
         return {
             a: {
                 "tick": self.tick,
-                "ticks": 1,
-                "forced_return": bool(pilots[i]["forced"]),
-                "window_closed": window_closed,
+                "ticks": ticks,
+                "forced_return": bool(forced[i]),
+                "window_closed": bool(windows),
+                "windows": windows,
                 "D": d,
                 "C": c,
                 "dirt": dirt,
@@ -272,7 +293,7 @@ class CCPPEnv(ParallelEnv):
         """The global state (see the class docstring)."""
         grid, graph = self.grid_map, self.graph
         cells = np.zeros((2, grid.height, grid.width), dtype=np.float32)
-        amount = self.dirt.amount.astype(np.float64)
+        amount = self._driver.dirt.amount.astype(np.float64)
         el = graph.p * (self.tick - self.world.t_visit)
         cells[0][graph.rc[:, 0], graph.rc[:, 1]] = amount / (1 + amount)
         cells[1][graph.rc[:, 0], graph.rc[:, 1]] = el / (1 + el)
@@ -295,7 +316,7 @@ class CCPPEnv(ParallelEnv):
             gymnasium.logger.warn("render() without a render_mode; pass render_mode=...")
             return None
         positions = self.world.agents["position"]
-        args = (self.grid_map.floor, self.graph.rc, self.dirt.amount, self.grid_map.base)
+        args = (self.grid_map.floor, self.graph.rc, self._driver.dirt.amount, self.grid_map.base)
         if self.render_mode == "rgb_array":
             battery = self.world.agents["battery"] / self.config.b_max
             return rgb_frame(*args, positions, np.clip(battery, 0.0, 1.0))
@@ -316,6 +337,7 @@ def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
         "action_mode": "move", "max_cycles": 10_000, "render_mode": None,
         "flat_observation": False, "reward": "paper", "energy_weight": 0.01,
         "requirement_penalty": 1.0, "obs_radius": 5, "coarse_size": 8,
+        "sequential_decisions": False,
     }  # fmt: skip
     fields = {f.name for f in dataclasses.fields(ModelConfig)}
     unknown = sorted(set(kwargs) - set(ENV_ARGUMENTS) - fields)
@@ -348,6 +370,7 @@ def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
         value = settings[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
             raise ValueError(f"{name}={value!r} is not valid; it must be a number >= 0")
-    if not isinstance(settings["flat_observation"], bool):
-        raise TypeError(f"flat_observation={settings['flat_observation']!r} must be a bool")
+    for name in ("flat_observation", "sequential_decisions"):
+        if not isinstance(settings[name], bool):
+            raise TypeError(f"{name}={settings[name]!r} is not valid; use True or False")
     return settings

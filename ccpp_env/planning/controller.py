@@ -186,6 +186,7 @@ def _begin_trip(planner: np.record, target: int, strategy: int, kind: int) -> No
 @inline_kernel
 def _external_target(
     choice: int,
+    preset: int,
     i: int,
     now: int,
     graph: Graph,
@@ -196,14 +197,21 @@ def _external_target(
     params: PlanParams,
     rng: np.random.Generator,
 ) -> tuple[int, int, int]:
-    """(strategy, target, trip kind) for an external choice of R/PGS/RS/BNPS or RETURN."""
+    """(strategy, target, trip kind) for an external choice of R/PGS/RS/BNPS or RETURN.
+
+    A ``preset`` target (>= 0) is one the caller already chose with this strategy (to test
+    Wait on it first, as the paper's agent does); else the strategy chooses now.
+    """
     agent, planner = world.agents[i], fleet.planners[i]
     if choice == CHOICE_RETURN:
         return -1, graph.base, HOME_RETURN
     strategy = choice - 1
-    target = choose_target(
-        strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params, rng
-    )
+    target = preset
+    if target < 0:
+        target = choose_target(
+            strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params,
+            rng,
+        )  # fmt: skip
     if not can_reach(graph, agent.battery, params.b_cons, agent.position, target):
         return strategy, graph.base, HOME_BATTERY
     return strategy, target, PATROL
@@ -223,6 +231,8 @@ def plan_fleet(
     nodes: np.ndarray,
     choices: np.ndarray,
     planned: np.ndarray,
+    presets: np.ndarray,
+    one_at_a_time: bool,
 ) -> int:
     """Plan tick t for every agent into ``kinds`` (MOVE/CHARGE/REST) and ``nodes`` (where).
 
@@ -232,9 +242,12 @@ def plan_fleet(
     decide (with the Wait and docking checks), then move on (with the Return check).
 
     With the ``EXTERNAL`` controller the decisions and the Return checks ("checkpoints", when
-    b < k_return B_max after every T_check ticks of moving) take ``choices[i]`` (``CHOICE_*``)
-    instead; an agent without one is left unplanned and marked ``awaiting``. Agents with
-    ``planned[i]`` set were planned by an earlier call for the same tick and are skipped.
+    b < k_return B_max after every T_check ticks of moving) take ``choices[i]`` (``CHOICE_*``,
+    with an optional ``presets[i]`` target) instead; agents without one are left unplanned and
+    marked ``awaiting``. With ``one_at_a_time`` planning stops at the first of them and the next
+    call resumes there, so a caller that decides like the scripted agent, with the same random
+    generator, makes the scripted draws in the scripted order. Agents with ``planned[i]`` set
+    were planned by an earlier call for the same tick and are skipped.
 
     Returns:
         The number of agents awaiting a choice (0: every agent is planned for tick t).
@@ -252,7 +265,7 @@ def plan_fleet(
         pos = agent.position
         kinds[i], nodes[i] = REST, pos
         planned[i] = True
-        choice = CHOICE_NONE
+        choice, preset = CHOICE_NONE, -1
         if planner.mode == CHARGING:
             if agent.battery < b_max:
                 kinds[i] = CHARGE
@@ -286,13 +299,15 @@ def plan_fleet(
             planner.mode = DECIDE
         if planner.mode == DECIDE:
             if external:
-                choice = choices[i]
+                choice, preset = choices[i], presets[i]
                 if choice == CHOICE_NONE:
                     planner.awaiting, planner.checkpoint = True, False
                     planned[i] = False
                     n_awaiting += 1
+                    if one_at_a_time:
+                        return n_awaiting
                     continue
-                choices[i] = CHOICE_NONE
+                choices[i], presets[i] = CHOICE_NONE, -1
                 planner.awaiting = False
                 at_base = pos == graph.base
                 if choice == CHOICE_WAIT and at_base:
@@ -307,7 +322,7 @@ def plan_fleet(
                     kinds[i] = MOVE  # no-op or illegal: stay one tick, decide again
                     continue
                 strategy, target, kind = _external_target(
-                    choice, i, now, graph, rows, world, order, fleet, params, rng
+                    choice, preset, i, now, graph, rows, world, order, fleet, params, rng
                 )
             else:
                 if params.controller >= AMTDS:
@@ -349,19 +364,21 @@ def plan_fleet(
         ):
             low = agent.battery < params.k_return * b_max
             if external and low:
-                choice = choices[i]
+                choice, preset = choices[i], presets[i]
                 if choice == CHOICE_NONE:
                     planner.awaiting, planner.checkpoint = True, True
                     planned[i] = False
                     n_awaiting += 1
+                    if one_at_a_time:
+                        return n_awaiting
                     continue
-                choices[i] = CHOICE_NONE
+                choices[i], presets[i] = CHOICE_NONE, -1
                 planner.awaiting = False
             while planner.next_check <= planner.moved_since_charge:
                 planner.next_check += params.t_check
             if external and low and (1 <= choice <= 4 or choice == CHOICE_RETURN):
                 strategy, target, kind = _external_target(
-                    choice, i, now, graph, rows, world, order, fleet, params, rng
+                    choice, preset, i, now, graph, rows, world, order, fleet, params, rng
                 )
                 _begin_trip(planner, target, strategy, kind)
                 if kind == PATROL:

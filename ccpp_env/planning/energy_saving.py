@@ -18,12 +18,15 @@ def estimate_requirement(
     n_range: int,
     rng: np.random.Generator,
     distinct: bool = True,
+    restore: bool = False,
 ) -> float:
     """EV_t^i, eq. (9): mean EL_t over N_range nodes sampled from those agent i visited.
 
     With ``distinct`` [recon, default] the sample has N_range distinct nodes (all of them when
     fewer were visited): ``visited_list[:n_visited]`` is shuffled in place by a partial
-    Fisher-Yates draw (its order carries no meaning). Otherwise N_range draws with replacement.
+    Fisher-Yates draw, and put back in order afterwards with ``restore`` (for onlookers such as
+    observations, which must not change what the agent itself samples next). Otherwise N_range
+    draws with replacement.
     """
     if n_visited == 0:
         return 0.0
@@ -34,12 +37,18 @@ def estimate_requirement(
             total += expected_dirt(p[v], t, t_visit[v])
         return total / n_range
     k = min(n_range, n_visited)
+    swapped = np.empty(k if restore else 0, dtype=np.int64)
     for j in range(k):
         r = j + int(rng.random() * (n_visited - j))
         v = visited_list[r]
         visited_list[r] = visited_list[j]
         visited_list[j] = v
         total += expected_dirt(p[v], t, t_visit[v])
+        if restore:
+            swapped[j] = r
+    for j in range(k - 1, -1, -1) if restore else range(0):
+        r = swapped[j]
+        visited_list[j], visited_list[r] = visited_list[r], visited_list[j]
     return total / k
 
 
