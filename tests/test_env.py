@@ -21,6 +21,13 @@ CONFIGS = {
         b_max=60.0, d_req=2.0,
     ),
     "flat observation": dict(map_name="b", n_agents=3, max_cycles=200, flat_observation=True),
+    "strategy, paper map b": dict(
+        map_name="b", n_agents=20, max_cycles=300, max_ticks=3000, action_mode="strategy"
+    ),
+    "strategy, walled, 3 agents, one at a time": dict(
+        map_str=WALLED, n_agents=3, max_cycles=2000, action_mode="strategy", b_max=90.0,
+        t_check=10, sequential_decisions=True, d_req=5.0,
+    ),
 }  # fmt: skip
 
 
@@ -34,10 +41,13 @@ def test_pettingzoo_aec_api(kwargs):
     api_test(ccpp_env.env(**kwargs), num_cycles=100)
 
 
-def test_pettingzoo_max_cycles():
+@pytest.mark.parametrize("mode", ["move", "strategy"])
+def test_pettingzoo_max_cycles(mode):
     module = types.SimpleNamespace(
-        parallel_env=lambda **kw: ccpp_env.parallel_env(map_str=WALLED, n_agents=3, **kw),
-        env=lambda **kw: ccpp_env.env(map_str=WALLED, n_agents=3, **kw),
+        parallel_env=lambda **kw: ccpp_env.parallel_env(
+            map_str=WALLED, n_agents=3, action_mode=mode, **kw
+        ),
+        env=lambda **kw: ccpp_env.env(map_str=WALLED, n_agents=3, action_mode=mode, **kw),
     )
     max_cycles_test(module)
 

@@ -25,7 +25,7 @@ REWARDS = ("paper", "dirt", "dirt_energy")
 ENV_ARGUMENTS = (
     "map_name", "map_str", "map_options", "legend", "n_agents", "action_mode", "max_cycles",
     "render_mode", "flat_observation", "reward", "energy_weight", "requirement_penalty",
-    "obs_radius", "coarse_size", "sequential_decisions",
+    "obs_radius", "coarse_size", "sequential_decisions", "max_ticks",
 )  # fmt: skip
 
 
@@ -87,7 +87,8 @@ class CCPPEnv(ParallelEnv):
     ## Episode End
 
     No termination: the task is continuous. All robots are truncated after ``max_cycles``
-    ticks.
+    steps of the env or ``max_ticks`` ticks of the simulation, whichever comes first (in move
+    mode a step is a tick).
 
     ## Information
 
@@ -103,7 +104,8 @@ class CCPPEnv(ParallelEnv):
     | ``map_str`` | None | an ASCII map instead (``legend`` adds dirt symbols) |
     | ``n_agents`` | 20 | robots ``robot_0`` .. ``robot_{n-1}`` |
     | ``action_mode`` | ``"move"`` | ``"move"`` (``"strategy"`` is not built yet) |
-    | ``max_cycles`` | 10000 | ticks per episode |
+    | ``max_cycles`` | 10000 | env steps per episode |
+    | ``max_ticks`` | None | simulation ticks per episode (None: no limit but max_cycles) |
     | ``render_mode`` | None | ``"human"`` (prints the ANSI frame), ``"rgb_array"``, ``"ansi"`` |
     | ``flat_observation`` | False | observations without the action mask |
     | ``reward`` | ``"paper"`` | see Rewards; ``energy_weight`` 0.01, ``requirement_penalty`` 1.0 |
@@ -140,11 +142,14 @@ class CCPPEnv(ParallelEnv):
         self.config = ModelConfig.from_options(n_agents=s["n_agents"], **s["model"])
         self.d_req = self.config.d_req if self.config.d_req is not None else self.grid_map.d_req
         self.render_mode = s["render_mode"]
-        self.max_cycles = s["max_cycles"]
-        self.action_mode = s["action_mode"]
+        self.action_mode: str = s["action_mode"]
+        self.max_cycles: int = s["max_cycles"]
+        ticks = s["max_cycles"] if self.action_mode == "move" else s["max_ticks"]
+        self.max_ticks: int = 2**62 if ticks is None else ticks
         self.graph = build_graph(self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base)
         driver = MoveDriver if self.action_mode == "move" else StrategyDriver
-        self._driver = driver(self.graph, self.config, float(self.d_req or 0.0), self.max_cycles)
+        window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
+        self._driver = driver(self.graph, self.config, float(self.d_req or 0.0), window_ticks)
         if isinstance(self._driver, StrategyDriver):
             self._driver.one_at_a_time = s["sequential_decisions"]
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_agents)]
@@ -189,6 +194,7 @@ class CCPPEnv(ParallelEnv):
         self._masks = np.zeros((n, self._driver.n_actions), dtype=np.int8)
         self._obs = np.zeros((n, self._obs_size), dtype=np.float32)
         self._windows_seen = 0
+        self._steps = 0
         self._last_window = (float("nan"), float("nan"))
         self._driver.reset(self._rng)
         self.agents = self.possible_agents[:]
@@ -204,9 +210,10 @@ class CCPPEnv(ParallelEnv):
         for i, agent in enumerate(self.possible_agents):
             action = int(actions.get(agent, 0))
             chosen[i] = action if 0 <= action < self._driver.n_actions else 0
-        gains, ticks = self._driver.step(chosen, self.max_cycles - self.tick)
+        gains, ticks = self._driver.step(chosen, self.max_ticks - self.tick)
+        self._steps += 1
         rewards = self._rewards(gains)
-        truncated = self.tick >= self.max_cycles
+        truncated = self.tick >= self.max_ticks or self._steps >= self.max_cycles
         observations, infos = self._observations(), self._infos(ticks, self._new_windows())
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, truncated)
@@ -337,7 +344,7 @@ def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
         "action_mode": "move", "max_cycles": 10_000, "render_mode": None,
         "flat_observation": False, "reward": "paper", "energy_weight": 0.01,
         "requirement_penalty": 1.0, "obs_radius": 5, "coarse_size": 8,
-        "sequential_decisions": False,
+        "sequential_decisions": False, "max_ticks": None,
     }  # fmt: skip
     fields = {f.name for f in dataclasses.fields(ModelConfig)}
     unknown = sorted(set(kwargs) - set(ENV_ARGUMENTS) - fields)
@@ -370,6 +377,12 @@ def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
         value = settings[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
             raise ValueError(f"{name}={value!r} is not valid; it must be a number >= 0")
+    if settings["max_ticks"] is not None:
+        value = settings["max_ticks"]
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"max_ticks={value!r} is not valid; it must be an integer >= 1")
+        if settings["action_mode"] == "move":
+            raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
     for name in ("flat_observation", "sequential_decisions"):
         if not isinstance(settings[name], bool):
             raise TypeError(f"{name}={settings[name]!r} is not valid; use True or False")
