@@ -2,27 +2,28 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed-dev
-# Extras the test suite needs (later issues add train, ray, plot here).
-EXTRAS := dev
+STAMP := $(VENV)/.installed
+# Extras the test suite needs. torch comes first, pinned to the CPU wheel on these machines'
+# disk: any other version (as a dependency of stable-baselines3) pulls a CUDA build of GBs.
+TORCH := torch==2.13.0
+EXTRAS := dev,train,plot
 
-.PHONY: setup setup-train test lint typecheck pytest demo bench clean clean-cache
+.PHONY: setup setup-all test lint typecheck pytest demo bench clean clean-cache
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet $(TORCH)
 	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"
 	@touch $(STAMP)
 
 setup: $(STAMP)
 
-# The learning extras: torch first, pinned to the CPU wheel on these machines' disk (any
-# other version pulls a CUDA build of several GB), then the rest.
-setup-train: setup
-	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e ".[train,plot]"
+# Every extra (plotting, Ray) on top.
+setup-all: setup
+	$(BIN)/python -m pip install --quiet -e ".[all]"
 
 lint: setup
 	$(BIN)/ruff check .

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
-from ccpp_env.env import CCPPEnv
-from ccpp_env.env.strategy import Choice
+from ccpp_env.envs import CCPPEnv
+from ccpp_env.envs.strategy import Choice
 from ccpp_env.planning.controller import choose_target, wants_to_save
 from ccpp_env.planning.fleet import (
     AMTDS,

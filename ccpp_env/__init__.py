@@ -7,7 +7,7 @@ its maps (a)-(d); ``parallel_env`` (and ``env``, ``raw_env``) the PettingZoo env
 """
 
 from ccpp_env.config import REGIMES, STRATEGIES, ModelConfig
-from ccpp_env.env import env, parallel_env, raw_env
+from ccpp_env.envs import env, parallel_env, raw_env
 from ccpp_env.maps import MAP_NAMES, GridMap, get_map, parse_map
 from ccpp_env.trial import TrialResult, run_trial
 
@@ -33,8 +33,8 @@ __all__ = [
 def _register() -> None:
     from pettingzoo import register
 
-    register("parallel", "ccpp/CCPP-v0", entry_point="ccpp_env.env:parallel_env")
-    register("aec", "ccpp/CCPP-v0", entry_point="ccpp_env.env:env")
+    register("parallel", "ccpp/CCPP-v0", entry_point="ccpp_env.envs:parallel_env")
+    register("aec", "ccpp/CCPP-v0", entry_point="ccpp_env.envs:env")
 
 
 _register()

@@ -11,7 +11,7 @@ import pytest
 from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render_test
 
 import ccpp_env
-from ccpp_env.env import Action
+from ccpp_env.envs import Action
 
 WALLED = "#######\n#rr.gg#\n#.#B#r#\n#g....#\n#######"
 CONFIGS = {
@@ -203,6 +203,25 @@ def test_render_modes_return_a_picture():
 def test_docstring_example_runs():
     import doctest
 
-    from ccpp_env.env import parallel as module
+    from ccpp_env.envs import parallel as module
 
     assert doctest.testmod(module, raise_on_error=True).attempted > 0
+
+
+def test_an_episode_records_as_a_gif(tmp_path):
+    pytest.importorskip("imageio")
+    env = ccpp_env.parallel_env(map_str=WALLED, n_agents=2, max_cycles=12, render_mode="rgb_array")
+    rng = np.random.default_rng(0)
+
+    def policy(observations):
+        return {
+            a: int(rng.choice(np.flatnonzero(o["action_mask"]))) for a, o in observations.items()
+        }
+
+    path = ccpp_env.envs.record_episode(env, policy, tmp_path / "episode.gif", seed=0)
+    import imageio.v2 as imageio
+
+    frames = imageio.mimread(path)  # identical consecutive frames are merged in a GIF
+    assert 2 <= len(frames) <= 13 and frames[0].shape[:2] == (20, 28)
+    with pytest.raises(ValueError, match="must end in .gif or .mp4"):
+        ccpp_env.envs.save_animation(frames, tmp_path / "x.avi")

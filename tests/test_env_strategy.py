@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import ccpp_env
-from ccpp_env.env.strategy import Choice
+from ccpp_env.envs.strategy import Choice
 
 WALLED = "#######\n#rr.gg#\n#.#B#r#\n#g....#\n#######"
 

@@ -13,9 +13,9 @@ from pettingzoo import ParallelEnv
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
-from ccpp_env.env.drivers import MoveDriver, StrategyDriver
-from ccpp_env.env.observations import observation_size, observe
-from ccpp_env.env.rendering import ansi_frame, rgb_frame
+from ccpp_env.envs.drivers import MoveDriver, StrategyDriver
+from ccpp_env.envs.observations import observation_size, observe
+from ccpp_env.envs.rendering import ansi_frame, rgb_frame
 from ccpp_env.trial import resolve_map
 
 ACTION_MODES = ("move", "strategy")
@@ -235,7 +235,7 @@ class CCPPEnv(ParallelEnv):
 
     @property
     def driver(self) -> Any:
-        """The running episode's full state (``ccpp_env.env.drivers``), for scripted policies."""
+        """The running episode's full state (``ccpp_env.envs.drivers``), for scripted policies."""
         return self._driver
 
     def _new_windows(self) -> list[tuple[float, float]]:

@@ -17,9 +17,9 @@ from ccpp_env.core.graph import Graph
 from ccpp_env.core.metrics import init_metrics
 from ccpp_env.core.visit_order import init_visit_order
 from ccpp_env.core.world import Battery, init_world
-from ccpp_env.env.moves import CHARGING as PILOT_CHARGING
-from ccpp_env.env.moves import HOMING, N_ACTIONS, fill_action_masks, init_pilots, play_moves
-from ccpp_env.env.strategy import N_CHOICES, Choice, advance
+from ccpp_env.envs.moves import CHARGING as PILOT_CHARGING
+from ccpp_env.envs.moves import HOMING, N_ACTIONS, fill_action_masks, init_pilots, play_moves
+from ccpp_env.envs.strategy import N_CHOICES, Choice, advance
 from ccpp_env.planning.fleet import (
     CHARGING,
     EXTERNAL,
@@ -71,7 +71,7 @@ class Driver:
 
 
 class MoveDriver(Driver):
-    """``action_mode="move"``: ``ccpp_env.env.moves``."""
+    """``action_mode="move"``: ``ccpp_env.envs.moves``."""
 
     def reset(self, rng: np.random.Generator) -> None:
         """Tick 0, every robot free."""
@@ -111,7 +111,7 @@ class MoveDriver(Driver):
 
 
 class StrategyDriver(Driver):
-    """``action_mode="strategy"``: ``ccpp_env.env.strategy``."""
+    """``action_mode="strategy"``: ``ccpp_env.envs.strategy``."""
 
     n_actions = N_CHOICES
     #: Ask one robot per step, in the scripted agents' order (see ``plan_fleet``).

@@ -7,8 +7,10 @@ from typing import Any
 from pettingzoo.utils import wrappers
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from ccpp_env.env.moves import Action
-from ccpp_env.env.parallel import CCPPEnv
+from ccpp_env.envs.moves import Action
+from ccpp_env.envs.parallel import CCPPEnv
+from ccpp_env.envs.recording import record_episode, save_animation
+from ccpp_env.envs.strategy import Choice
 
 
 def parallel_env(**kwargs: Any) -> CCPPEnv:
@@ -26,4 +28,13 @@ def env(**kwargs: Any) -> Any:
     return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
 
 
-__all__ = ["Action", "CCPPEnv", "env", "parallel_env", "raw_env"]
+__all__ = [
+    "Action",
+    "CCPPEnv",
+    "Choice",
+    "env",
+    "parallel_env",
+    "raw_env",
+    "record_episode",
+    "save_animation",
+]
