@@ -176,3 +176,20 @@ def test_cleaning_every_k_ticks_vacuums_the_expected_dirt(kind):
         vacuumed += totals["vacuumed"]
     runs = len(SEEDS)
     assert within(vacuumed, runs * expected, runs * variance)
+
+
+def test_env_speed_benchmark_runs_and_prints_both_modes():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/env_speed.py", "--steps", "30", "--repeats", "1",
+         "--agents", "3", "--map", "d"],
+        cwd=root, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    lines = [line.split() for line in done.stdout.splitlines()[1:]]
+    assert [line[0] for line in lines] == ["move", "strategy"]
+    assert all(float(line[2]) > 0 and float(line[5]) > 0 for line in lines)

@@ -101,3 +101,27 @@ def test_strategy_mode_is_deterministic_under_a_seed(sequential):
 
     assert run(4) == run(4)
     assert run(4) != run(5)
+
+
+def test_strategy_observations_stay_in_their_spaces_and_pickling_continues_identically():
+    import pickle
+
+    env = make(max_ticks=600)
+    observations, _ = env.reset(seed=6)
+    rng = np.random.default_rng(2)
+    for _ in range(40):
+        for agent in env.agents:
+            assert env.observation_space(agent).contains(observations[agent])
+        actions = {
+            a: int(rng.choice(np.flatnonzero(observations[a]["action_mask"]))) for a in env.agents
+        }
+        observations, *_ = env.step(actions)
+    assert env.state_space.contains(env.state())
+    clone = pickle.loads(pickle.dumps(env))
+    actions = {a: int(np.flatnonzero(observations[a]["action_mask"])[0]) for a in env.agents}
+    first, second = env.step(actions), clone.step(actions)
+    assert first[1] == second[1] and first[4]["robot_0"]["tick"] == second[4]["robot_0"]["tick"]
+    for agent in env.agents:
+        np.testing.assert_array_equal(
+            first[0][agent]["observation"], second[0][agent]["observation"]
+        )

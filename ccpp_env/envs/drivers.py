@@ -8,6 +8,7 @@ used and the summed excess max(0, D_t / D_req - 1) over the ticks it played.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,18 +19,42 @@ from ccpp_env.core.metrics import init_metrics
 from ccpp_env.core.visit_order import init_visit_order
 from ccpp_env.core.world import Battery, init_world
 from ccpp_env.envs.moves import CHARGING as PILOT_CHARGING
-from ccpp_env.envs.moves import HOMING, N_ACTIONS, fill_action_masks, init_pilots, play_moves
-from ccpp_env.envs.strategy import N_CHOICES, Choice, advance
+from ccpp_env.envs.moves import (
+    HOMING,
+    N_ACTIONS,
+    fill_action_masks,
+    init_pilots,
+    play_moves_and_observe,
+)
+from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
+from ccpp_env.envs.strategy import N_CHOICES, advance, observe_fleet
 from ccpp_env.planning.fleet import (
-    CHARGING,
     EXTERNAL,
     HOME_BATTERY,
-    HOME_RETURN,
     TRAVEL,
     init_fleet,
 )
 from ccpp_env.planning.neighbourhood import build_class_rows
 from ccpp_env.simulation import initial_batteries
+
+
+class Observer(NamedTuple):
+    """Where and how a driver writes the observations of the robots.
+
+    Attributes:
+        params: the scalars of the observation.
+        coarse_map: the running sums of the coarse EL map.
+        rng: the generator of the sample of eq. (9) in strategy mode (not the simulation's,
+            so that watching never changes the run); move mode uses the simulation's.
+        observations: (n, k) float32, written in place.
+        masks: (n, n_actions) int8, written in place.
+    """
+
+    params: ObsParams
+    coarse_map: CoarseMap
+    rng: np.random.Generator
+    observations: np.ndarray
+    masks: np.ndarray
 
 
 class Driver:
@@ -81,29 +106,24 @@ class MoveDriver(Driver):
         self.recent = np.zeros((n, t_l), dtype=np.int64)
         self.recent_count = np.zeros(n, dtype=np.int64)
 
-    def step(self, actions: np.ndarray, max_ticks: int) -> tuple[np.ndarray, int]:
-        """One tick; returns (gains, ticks played)."""
-        play_moves(
+    def step(self, actions: np.ndarray, max_ticks: int, obs: Observer) -> tuple[np.ndarray, int]:
+        """One tick, then the new observations; returns (gains, ticks played)."""
+        gains = np.empty((self.config.n_agents, 3))
+        play_moves_and_observe(
             self.graph, self.world, self.dirt, self.order, self.battery, self.metrics,
-            self.pilots, self.recent, self.recent_count, actions, self.rng,
+            self.pilots, self.recent, self.recent_count, actions, self.rng, obs.params,
+            obs.coarse_map, obs.observations, obs.masks, gains, self.d_req,
         )  # fmt: skip
-        agents = self.world.agents
-        gains = np.stack(
-            [agents["vacuumed"], agents["energy"], np.full(len(agents), self.excess())], axis=1
-        )
-        return gains.astype(np.float64), 1
+        return gains, 1
 
-    def masks(self, out: np.ndarray) -> None:
-        """Legal actions per robot."""
-        fill_action_masks(self.graph, self.world, self.pilots, self.battery, out)
-
-    def status(self) -> tuple[np.ndarray, np.ndarray]:
-        """(charging, driven home) per robot."""
-        return self.pilots["mode"] == PILOT_CHARGING, self.pilots["mode"] == HOMING
-
-    def history(self) -> tuple[np.ndarray, np.ndarray]:
-        """The recent vacuumed ring and its counts (eq. 10)."""
-        return self.recent, self.recent_count
+    def observe(self, obs: Observer) -> None:
+        """Observations and masks of the current state."""
+        modes = self.pilots["mode"]
+        observe(
+            self.graph, self.world, modes == PILOT_CHARGING, modes == HOMING, self.recent,
+            self.recent_count, obs.params, obs.coarse_map, self.rng, obs.observations,
+        )  # fmt: skip
+        fill_action_masks(self.graph, self.world, self.pilots, self.battery, obs.masks)
 
     def forced(self) -> np.ndarray:
         """Whether the env took each robot home this tick."""
@@ -135,21 +155,33 @@ class StrategyDriver(Driver):
         self.kinds = np.zeros(n, dtype=np.int64)
         self.nodes = np.zeros(n, dtype=np.int64)
         self.tick_open = np.zeros(1, dtype=np.bool_)
-        self.step(np.zeros(n, dtype=np.int64), max_ticks=1)
+        self.choices[:] = -1
+        advance(
+            self.graph, self.rows, self.world, self.dirt, self.order, self.fleet, self.params,
+            self.battery, self.metrics, self.rng, self.choices, self.presets, self.planned,
+            self.kinds, self.nodes, self.tick_open, np.zeros((n, 3)), 0.0, 1, self.one_at_a_time,
+        )  # fmt: skip
 
-    def step(self, actions: np.ndarray, max_ticks: int) -> tuple[np.ndarray, int]:
-        """Give the awaiting robots their choices and play to the next decision."""
+    def step(self, actions: np.ndarray, max_ticks: int, obs: Observer) -> tuple[np.ndarray, int]:
+        """Give the awaiting robots their choices, play to the next decision, observe."""
         awaiting = self.fleet.planners["awaiting"]
         self.choices[:] = np.where(awaiting, actions, -1)
         gains = np.zeros((self.config.n_agents, 3))
         played, _ = advance(
             self.graph, self.rows, self.world, self.dirt, self.order, self.fleet, self.params,
             self.battery, self.metrics, self.rng, self.choices, self.presets, self.planned,
-            self.kinds,
-            self.nodes, self.tick_open, gains, float(self.d_req or 0.0), max_ticks,
+            self.kinds, self.nodes, self.tick_open, gains, float(self.d_req or 0.0), max_ticks,
             self.one_at_a_time,
         )  # fmt: skip
+        self.observe(obs)
         return gains, played
+
+    def observe(self, obs: Observer) -> None:
+        """Observations and masks of the current state."""
+        observe_fleet(
+            self.graph, self.world, self.fleet, obs.params, obs.coarse_map, obs.rng,
+            obs.observations, obs.masks,
+        )  # fmt: skip
 
     def preset_target(self, i: int, target: int) -> None:
         """Hand robot i's next strategy choice a target already chosen with that strategy.
@@ -158,30 +190,6 @@ class StrategyDriver(Driver):
         Wait on it (U_f needs it): going there then spends no second choice.
         """
         self.presets[i] = target
-
-    def masks(self, out: np.ndarray) -> None:
-        """Only NOOP for robots that are not deciding; see ``Choice`` for the others."""
-        planners, agents = self.fleet.planners, self.world.agents
-        at_base = agents["position"] == self.graph.base
-        out[:] = 0
-        out[:, Choice.NOOP] = ~planners["awaiting"] | planners["checkpoint"]
-        deciding = planners["awaiting"]
-        out[deciding, Choice.R : Choice.BNPS + 1] = 1
-        can_return = ~at_base | (agents["battery"] < self.config.b_max)
-        out[:, Choice.RETURN] = deciding & can_return
-        out[:, Choice.WAIT] = deciding & ~planners["checkpoint"] & at_base
-
-    def status(self) -> tuple[np.ndarray, np.ndarray]:
-        """(charging, going home) per robot."""
-        planners = self.fleet.planners
-        home = (planners["mode"] == TRAVEL) & np.isin(
-            planners["trip_kind"], (HOME_BATTERY, HOME_RETURN)
-        )
-        return planners["mode"] == CHARGING, home
-
-    def history(self) -> tuple[np.ndarray, np.ndarray]:
-        """The recent vacuumed ring and its counts (eq. 10)."""
-        return self.fleet.recent, np.ascontiguousarray(self.fleet.planners["recent_count"])
 
     def forced(self) -> np.ndarray:
         """Whether a robot is on a trip home forced by the battery check."""

@@ -19,6 +19,7 @@ from ccpp_env.core.jit import borrow, kernel, record_dtype
 from ccpp_env.core.metrics import Metrics, accumulate_metrics
 from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import CHARGE, MOVE, REST, Battery, World, step_world
+from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
 from ccpp_env.planning.paths import GPG, next_step
 
 
@@ -139,3 +140,48 @@ def play_moves(
 def init_pilots(n_agents: int) -> np.ndarray:
     """Every agent free at tick 0."""
     return np.zeros(n_agents, dtype=PILOT_DTYPE)
+
+
+@kernel
+def play_moves_and_observe(
+    graph: Graph,
+    world: World,
+    dirt: DirtState,
+    order: VisitOrder,
+    battery: Battery,
+    metrics: Metrics,
+    pilots: np.ndarray,
+    recent: np.ndarray,
+    recent_count: np.ndarray,
+    actions: np.ndarray,
+    rng: np.random.Generator,
+    obs_params: ObsParams,
+    coarse_map: CoarseMap,
+    observations: np.ndarray,
+    masks: np.ndarray,
+    gains: np.ndarray,
+    d_req: float,
+) -> bool:
+    """``play_moves``, then the gains, masks and observations of the new state, in one call.
+
+    ``gains`` (n, 3) gets each robot's vacuumed dirt, its energy and the shared excess
+    max(0, D_t / D_req - 1). The observations draw from ``rng`` too (in move mode no
+    decision of the env depends on their draws). Returns whether a window closed.
+    """
+    closed = play_moves(
+        graph, world, dirt, order, battery, metrics, pilots, recent, recent_count, actions, rng
+    )
+    excess = max(0.0, dirt.counters[REMAINING] / d_req - 1.0) if d_req > 0.0 else 0.0
+    n = world.agents.shape[0]
+    charging = np.empty(n, dtype=np.bool_)
+    homing = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        gains[i, 0] = world.agents[i].vacuumed
+        gains[i, 1] = world.agents[i].energy
+        gains[i, 2] = excess
+        charging[i] = pilots[i].mode == CHARGING
+        homing[i] = pilots[i].mode == HOMING
+    fill_action_masks(graph, world, pilots, battery, masks)
+    observe(graph, world, charging, homing, recent, recent_count, obs_params, coarse_map,
+            rng, observations, True)  # fmt: skip
+    return closed

@@ -13,8 +13,8 @@ from pettingzoo import ParallelEnv
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
-from ccpp_env.envs.drivers import MoveDriver, StrategyDriver
-from ccpp_env.envs.observations import observation_size, observe
+from ccpp_env.envs.drivers import MoveDriver, Observer, StrategyDriver
+from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
 from ccpp_env.trial import resolve_map
 
@@ -38,17 +38,29 @@ class CCPPEnv(ParallelEnv):
     share one charging base on a grid graph, dirt appears on every node v with probability P_v
     per tick (eq. 1), moving costs battery (eqs. 3-5), and the fleet should keep the total dirt
     D under a requirement D_req while spending as little energy C as possible (Sec. 3.4).
-    Every robot acts at every tick (``action_mode="move"``).
+    With ``action_mode="move"`` every robot acts at every tick; with ``action_mode="strategy"``
+    robots take the paper's decisions and the env plays the ticks in between.
 
     ## Action Space
 
-    ``Discrete(7)`` per robot: 0 STAY (clean the node, no energy), 1 NORTH, 2 SOUTH, 3 WEST,
-    4 EAST (one edge, B_cons energy), 5 RETURN (the env drives the robot home along a
+    ``action_mode="move"``: ``Discrete(7)`` per robot (``ccpp_env.envs.Action``): 0 STAY
+    (clean the node, no energy), 1 NORTH, 2 SOUTH, 3 WEST, 4 EAST (one edge, B_cons energy),
+    5 RETURN (the env drives the robot home along a
     shortest path, cleaning on the way, then charges it to full), 6 WAIT (rest at the base
     this tick: no cleaning, no energy). ``action_mask`` marks the legal ones; an illegal
     action is played as STAY. A move is legal only if the battery left after it still
     reaches the base; when the battery just suffices the env takes the robot home itself
     (``infos[agent]["forced_return"]``). While the env drives a robot only STAY is legal.
+
+    ``action_mode="strategy"``: ``Discrete(7)`` (``ccpp_env.envs.Choice``): 0 NOOP, 1 R, 2 PGS,
+    3 RS, 4 BNPS (target decision strategies, Sec. 3.3.1: the robot then follows GPG to the
+    target, after the battery check), 5 RETURN (home and charge to full), 6 WAIT (rest T_wait
+    ticks at the base). A robot decides when the paper's agent would: at the start, on reaching
+    its target, after a full charge or a rest; and at each Return checkpoint (every T_check
+    ticks of moving with b < k_return B_max), where NOOP keeps the current trip. A step plays
+    ticks until some robot must decide (``infos[agent]["ticks"]``); robots not deciding may
+    only NOOP. With ``sequential_decisions=True`` one robot decides per step, in the order of
+    the scripted agents; ``baselines.policies.ScriptedPolicy`` then repeats ``run_trial``.
 
     ## Observation Space
 
@@ -60,7 +72,7 @@ class CCPPEnv(ParallelEnv):
     |---|---|
     | 1-2 | row / (H - 1), column / (W - 1) of the robot |
     | 3 | battery b / B_max |
-    | 4-6 | charging, at the base, driven home by the env (0 or 1) |
+    | 4-6 | charging, at the base, on its way home to charge (0 or 1) |
     | 7 | requirement estimate: x / (1 + x), x = m EV / D_req, m nodes (eq. 9; 0 without D_req) |
     | 8 | self-contribution Imp (eq. 12, U_f = 0) |
     | next (2r+1)^2 | EL_t squashed, in the window of radius ``obs_radius`` = r around it |
@@ -94,7 +106,8 @@ class CCPPEnv(ParallelEnv):
 
     ``infos[agent]``: ``tick``, ``ticks`` (ticks played by this step, 1), ``forced_return``,
     ``window_closed`` (a 100-tick window just ended) with ``D`` and ``C`` of the last closed
-    window (eqs. 7-8; NaN before the first), ``dirt`` (D_t now) and ``energy`` (E_t(i)).
+    window (eqs. 7-8; NaN before the first), ``windows`` (every (D, C) closed during this
+    step), ``dirt`` (D_t now) and ``energy`` (the robot's energy used during this step).
 
     ## Arguments
 
@@ -103,7 +116,8 @@ class CCPPEnv(ParallelEnv):
     | ``map_name`` | ``"b"`` | paper map a-d, or a ``GridMap`` |
     | ``map_str`` | None | an ASCII map instead (``legend`` adds dirt symbols) |
     | ``n_agents`` | 20 | robots ``robot_0`` .. ``robot_{n-1}`` |
-    | ``action_mode`` | ``"move"`` | ``"move"`` (``"strategy"`` is not built yet) |
+    | ``action_mode`` | ``"move"`` | ``"move"`` or ``"strategy"`` |
+    | ``sequential_decisions`` | False | strategy mode: one deciding robot per step |
     | ``max_cycles`` | 10000 | env steps per episode |
     | ``max_ticks`` | None | simulation ticks per episode (None: no limit but max_cycles) |
     | ``render_mode`` | None | ``"human"`` (prints the ANSI frame), ``"rgb_array"``, ``"ansi"`` |
@@ -114,7 +128,7 @@ class CCPPEnv(ParallelEnv):
 
     ## Version History
 
-    * v0: move mode, observations, rewards and rendering.
+    * v0: move and strategy modes, observations, rewards, rendering.
 
     Example:
         >>> import ccpp_env
@@ -190,15 +204,24 @@ class CCPPEnv(ParallelEnv):
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
             self._obs_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
-        n = self.config.n_agents
-        self._masks = np.zeros((n, self._driver.n_actions), dtype=np.int8)
-        self._obs = np.zeros((n, self._obs_size), dtype=np.float32)
+        n, cfg, s = self.config.n_agents, self.config, self._settings
+        self._observer = Observer(
+            params=ObsParams(
+                float(cfg.b_max), float(self.d_req or 0.0), cfg.n_range, cfg.t_s, s["obs_radius"]
+            ),
+            coarse_map=init_coarse_map(self.graph, s["coarse_size"]),
+            rng=self._obs_rng,
+            observations=np.zeros((n, self._obs_size), dtype=np.float32),
+            masks=np.zeros((n, self._driver.n_actions), dtype=np.int8),
+        )
         self._windows_seen = 0
         self._steps = 0
         self._last_window = (float("nan"), float("nan"))
         self._driver.reset(self._rng)
+        self._driver.observe(self._observer)
         self.agents = self.possible_agents[:]
-        return self._observations(), self._infos(ticks=0, windows=[])
+        zeros = [0.0] * self.config.n_agents
+        return self._observations(), self._infos(self.tick, 0, [], zeros)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Play one tick (move mode) or up to the next decision (strategy mode).
@@ -206,15 +229,19 @@ class CCPPEnv(ParallelEnv):
         Agents missing from ``actions``, and actions out of range, count as action 0.
         """
         assert self._rng is not None, "call reset() before step()"
-        chosen = np.zeros(self.config.n_agents, dtype=np.int64)
-        for i, agent in enumerate(self.possible_agents):
-            action = int(actions.get(agent, 0))
-            chosen[i] = action if 0 <= action < self._driver.n_actions else 0
-        gains, ticks = self._driver.step(chosen, self.max_ticks - self.tick)
+        chosen = np.fromiter(
+            (actions.get(agent, 0) for agent in self.possible_agents),
+            dtype=np.int64,
+            count=self.config.n_agents,
+        )
+        chosen[(chosen < 0) | (chosen >= self._driver.n_actions)] = 0
+        gains, ticks = self._driver.step(chosen, self.max_ticks - self.tick, self._observer)
         self._steps += 1
         rewards = self._rewards(gains)
-        truncated = self.tick >= self.max_ticks or self._steps >= self.max_cycles
-        observations, infos = self._observations(), self._infos(ticks, self._new_windows())
+        tick = self.tick
+        truncated = tick >= self.max_ticks or self._steps >= self.max_cycles
+        observations = self._observations()
+        infos = self._infos(tick, ticks, self._new_windows(), gains[:, 1].tolist())
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, truncated)
         if truncated:
@@ -257,42 +284,29 @@ class CCPPEnv(ParallelEnv):
             reward -= s["energy_weight"] * gains[:, 1]
         if s["reward"] == "paper":
             reward -= s["requirement_penalty"] * gains[:, 2]
-        return {a: float(reward[i]) for i, a in enumerate(self.possible_agents)}
+        return dict(zip(self.possible_agents, reward.tolist(), strict=True))
 
     def _observations(self) -> dict[str, Any]:
-        cfg, s, driver = self.config, self._settings, self._driver
-        assert self._rng is not None
-        charging, homing = driver.status()
-        recent, recent_count = driver.history()
-        observe(
-            self.graph, driver.world, charging, homing, recent, recent_count, cfg.b_max,
-            float(self.d_req or 0.0), cfg.n_range, cfg.t_s, s["obs_radius"], s["coarse_size"],
-            self._obs_rng, self._obs,
-        )  # fmt: skip
-        driver.masks(self._masks)
-        if s["flat_observation"]:
-            return {a: self._obs[i].copy() for i, a in enumerate(self.possible_agents)}
+        # Rows of fresh arrays: what a caller keeps is never overwritten by a later step.
+        obs, masks = self._observer.observations.copy(), self._observer.masks.copy()
+        if self._settings["flat_observation"]:
+            return dict(zip(self.possible_agents, obs, strict=True))
         return {
-            a: {"observation": self._obs[i].copy(), "action_mask": self._masks[i].copy()}
+            a: {"observation": obs[i], "action_mask": masks[i]}
             for i, a in enumerate(self.possible_agents)
         }
 
-    def _infos(self, ticks: int, windows: list[tuple[float, float]]) -> dict[str, dict[str, Any]]:
-        agents, forced = self._driver.world.agents, self._driver.forced()
+    def _infos(
+        self, tick: int, ticks: int, windows: list[tuple[float, float]], energy: list[float]
+    ) -> dict[str, dict[str, Any]]:
+        forced = self._driver.forced().tolist()
         d, c = self._last_window
-        dirt = int(self._driver.dirt.counters[REMAINING])
+        common = {
+            "tick": tick, "ticks": ticks, "window_closed": bool(windows), "windows": windows,
+            "D": d, "C": c, "dirt": int(self._driver.dirt.counters[REMAINING]),
+        }  # fmt: skip
         return {
-            a: {
-                "tick": self.tick,
-                "ticks": ticks,
-                "forced_return": bool(forced[i]),
-                "window_closed": bool(windows),
-                "windows": windows,
-                "D": d,
-                "C": c,
-                "dirt": dirt,
-                "energy": float(agents[i]["energy"]),
-            }  # fmt: skip
+            a: {**common, "forced_return": forced[i], "energy": energy[i]}
             for i, a in enumerate(self.possible_agents)
         }
 

@@ -19,8 +19,9 @@ from ccpp_env.core.jit import borrow, kernel
 from ccpp_env.core.metrics import Metrics, accumulate_metrics
 from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import Battery, World, step_world
+from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
 from ccpp_env.planning.controller import plan_fleet, record_tick
-from ccpp_env.planning.fleet import Fleet, PlanParams
+from ccpp_env.planning.fleet import CHARGING, PATROL, TRAVEL, Fleet, PlanParams
 from ccpp_env.planning.neighbourhood import ClassRows
 
 
@@ -98,3 +99,55 @@ def advance(
             gains[i, 2] += excess
         tick_open[0] = False
         played += 1
+
+
+@kernel
+def fill_choice_masks(
+    world: World, fleet: Fleet, base: int, b_max: float, masks: np.ndarray
+) -> None:
+    """Legal choices: only NOOP for robots the env does not ask; see ``Choice``."""
+    masks[:] = 0
+    for i in range(world.agents.shape[0]):
+        planner, agent = fleet.planners[i], world.agents[i]
+        at_base = agent.position == base
+        if not planner.awaiting:
+            masks[i, Choice.NOOP] = 1
+            continue
+        masks[i, Choice.NOOP] = planner.checkpoint  # at a checkpoint: keep going
+        for choice in range(Choice.R, Choice.BNPS + 1):
+            masks[i, choice] = 1
+        masks[i, Choice.RETURN] = not at_base or agent.battery < b_max
+        masks[i, Choice.WAIT] = at_base and not planner.checkpoint
+
+
+@kernel
+def strategy_status(fleet: Fleet, charging: np.ndarray, homing: np.ndarray) -> None:
+    """Per robot: charging at the base; on a trip home (a RETURN or the battery check)."""
+    for i in range(fleet.planners.shape[0]):
+        planner = fleet.planners[i]
+        charging[i] = planner.mode == CHARGING
+        homing[i] = planner.mode == TRAVEL and planner.trip_kind != PATROL
+
+
+@kernel
+def observe_fleet(
+    graph: Graph,
+    world: World,
+    fleet: Fleet,
+    obs_params: ObsParams,
+    coarse_map: CoarseMap,
+    obs_rng: np.random.Generator,
+    observations: np.ndarray,
+    masks: np.ndarray,
+) -> None:
+    """Masks and observations of the robots in strategy mode."""
+    n = world.agents.shape[0]
+    charging = np.empty(n, dtype=np.bool_)
+    homing = np.empty(n, dtype=np.bool_)
+    strategy_status(fleet, charging, homing)
+    recent_count = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        recent_count[i] = fleet.planners[i].recent_count
+    fill_choice_masks(world, fleet, graph.base, obs_params.b_max, masks)
+    observe(graph, world, charging, homing, fleet.recent, recent_count, obs_params, coarse_map,
+            obs_rng, observations)  # fmt: skip
