@@ -1,4 +1,4 @@
-"""The scripted fleet in the simulation core: one jitted loop over ticks."""
+"""The tick loop (``advance``) and ``Simulation``, a seeded run of the scripted agents."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from ccpp_env.planning.neighbourhood import ClassRows, build_class_rows
 
 
 @kernel
-def run_ticks(
+def advance(
     graph: Graph,
     rows: ClassRows,
     world: World,
@@ -29,28 +29,53 @@ def run_ticks(
     battery: Battery,
     metrics: Metrics,
     rng: np.random.Generator,
-    n_ticks: int,
-) -> None:
-    """Play ``n_ticks`` ticks: dirt arrives, all agents plan, the world steps, metrics add up."""
+    choices: np.ndarray,
+    presets: np.ndarray,
+    planned: np.ndarray,
+    kinds: np.ndarray,
+    nodes: np.ndarray,
+    tick_open: np.ndarray,
+    gains: np.ndarray,
+    d_req: float,
+    max_ticks: int,
+    one_at_a_time: bool,
+) -> tuple[int, int]:
+    """Play ticks until an agent awaits a choice or ``max_ticks`` ticks are complete.
+
+    A tick whose planning waits for choices stays open (``tick_open[0]``): the next call
+    plans the awaiting agents with ``choices`` and completes it. ``gains`` (n, 3) adds up,
+    per agent, the dirt vacuumed, the energy used and the excess max(0, D_t / D_req - 1).
+
+    Returns:
+        (ticks completed, agents awaiting a choice).
+    """
     graph, rows, world, dirt = borrow(graph), borrow(rows), borrow(world), borrow(dirt)
     order, fleet, metrics = borrow(order), borrow(fleet), borrow(metrics)
-    n = world.agents.shape[0]
-    kinds = np.empty(n, dtype=np.int64)
-    nodes = np.empty(n, dtype=np.int64)
-    choices = np.full(n, -1, dtype=np.int64)  # the scripted agents decide themselves
-    planned = np.zeros(n, dtype=np.bool_)
-    presets = np.full(n, -1, dtype=np.int64)
-    for _ in range(n_ticks):
+    played = 0
+    while True:
         t = world.clock[0] + 1
-        arrive_dirt(dirt, t, rng)
-        planned[:] = False
-        plan_fleet(
+        if not tick_open[0]:
+            if played >= max_ticks:
+                return played, 0
+            arrive_dirt(dirt, t, rng)
+            planned[:] = False
+            tick_open[0] = True
+        waiting = plan_fleet(
             t, graph, rows, world, order, fleet, params, rng, kinds, nodes, choices, planned,
-            presets, False,
+            presets, one_at_a_time,
         )  # fmt: skip
+        if waiting > 0:
+            return played, waiting
         energy = step_world(world, dirt, order, battery, kinds, nodes, t)
         record_tick(fleet, world, params)
         accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
+        excess = max(0.0, dirt.counters[REMAINING] / d_req - 1.0) if d_req > 0.0 else 0.0
+        for i in range(world.agents.shape[0]):
+            gains[i, 0] += world.agents[i].vacuumed
+            gains[i, 1] += world.agents[i].energy
+            gains[i, 2] += excess
+        tick_open[0] = False
+        played += 1
 
 
 def initial_batteries(config: ModelConfig) -> np.ndarray:
@@ -101,10 +126,13 @@ class Simulation:
         return int(self.world.clock[0])
 
     def run(self, n_ticks: int) -> None:
-        """Advance ``n_ticks`` ticks."""
-        run_ticks(
+        """Advance ``n_ticks`` ticks (the scripted agents never wait for a choice)."""
+        n = self.config.n_agents
+        advance(
             self.graph, self.rows, self.world, self.dirt, self.order, self.fleet, self.params,
-            self.battery, self.metrics, self.rng, n_ticks,
+            self.battery, self.metrics, self.rng, np.full(n, -1), np.full(n, -1),
+            np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
+            np.zeros(1, dtype=np.bool_), np.zeros((n, 3)), 0.0, n_ticks, False,
         )  # fmt: skip
 
     def close(self) -> None:

@@ -27,7 +27,7 @@ from ccpp_env.envs.moves import (
     play_moves_and_observe,
 )
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
-from ccpp_env.envs.strategy import N_CHOICES, advance, observe_fleet
+from ccpp_env.envs.strategy import N_CHOICES, observe_fleet
 from ccpp_env.planning.fleet import (
     EXTERNAL,
     HOME_BATTERY,
@@ -35,7 +35,7 @@ from ccpp_env.planning.fleet import (
     init_fleet,
 )
 from ccpp_env.planning.neighbourhood import build_class_rows
-from ccpp_env.simulation import initial_batteries
+from ccpp_env.simulation import advance, initial_batteries
 
 
 class Observer(NamedTuple):

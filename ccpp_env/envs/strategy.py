@@ -3,8 +3,8 @@
 An agent decides when the scripted agent would: at the start, on reaching its target, after a
 full charge or a rest, and at the Return checkpoints (after every T_check ticks of moving with
 b < k_return B_max). It picks one of ``Choice``; GPG, the battery check and charging run
-inside. ``advance`` plays ticks until some agent must decide, so one env step can span many
-ticks.
+inside. ``ccpp_env.simulation.advance`` plays ticks until some agent must decide, so one
+env step can span many ticks.
 """
 
 from __future__ import annotations
@@ -13,16 +13,11 @@ from enum import IntEnum
 
 import numpy as np
 
-from ccpp_env.core.dirt import REMAINING, DirtState, arrive_dirt
 from ccpp_env.core.graph import Graph
-from ccpp_env.core.jit import borrow, kernel
-from ccpp_env.core.metrics import Metrics, accumulate_metrics
-from ccpp_env.core.visit_order import VisitOrder
-from ccpp_env.core.world import Battery, World, step_world
+from ccpp_env.core.jit import kernel
+from ccpp_env.core.world import World
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
-from ccpp_env.planning.controller import plan_fleet, record_tick
-from ccpp_env.planning.fleet import CHARGING, PATROL, TRAVEL, Fleet, PlanParams
-from ccpp_env.planning.neighbourhood import ClassRows
+from ccpp_env.planning.fleet import CHARGING, PATROL, TRAVEL, Fleet
 
 
 class Choice(IntEnum):
@@ -38,67 +33,6 @@ class Choice(IntEnum):
 
 
 N_CHOICES = len(Choice)
-
-
-@kernel
-def advance(
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    dirt: DirtState,
-    order: VisitOrder,
-    fleet: Fleet,
-    params: PlanParams,
-    battery: Battery,
-    metrics: Metrics,
-    rng: np.random.Generator,
-    choices: np.ndarray,
-    presets: np.ndarray,
-    planned: np.ndarray,
-    kinds: np.ndarray,
-    nodes: np.ndarray,
-    tick_open: np.ndarray,
-    gains: np.ndarray,
-    d_req: float,
-    max_ticks: int,
-    one_at_a_time: bool,
-) -> tuple[int, int]:
-    """Play ticks until an agent awaits a choice or ``max_ticks`` ticks are complete.
-
-    A tick whose planning waits for choices stays open (``tick_open[0]``): the next call
-    plans the awaiting agents with ``choices`` and completes it. ``gains`` (n, 3) adds up,
-    per agent, the dirt vacuumed, the energy used and the excess max(0, D_t / D_req - 1).
-
-    Returns:
-        (ticks completed, agents awaiting a choice).
-    """
-    graph, rows, world, dirt = borrow(graph), borrow(rows), borrow(world), borrow(dirt)
-    order, fleet, metrics = borrow(order), borrow(fleet), borrow(metrics)
-    played = 0
-    while True:
-        t = world.clock[0] + 1
-        if not tick_open[0]:
-            if played >= max_ticks:
-                return played, 0
-            arrive_dirt(dirt, t, rng)
-            planned[:] = False
-            tick_open[0] = True
-        waiting = plan_fleet(
-            t, graph, rows, world, order, fleet, params, rng, kinds, nodes, choices, planned,
-            presets, one_at_a_time,
-        )  # fmt: skip
-        if waiting > 0:
-            return played, waiting
-        energy = step_world(world, dirt, order, battery, kinds, nodes, t)
-        record_tick(fleet, world, params)
-        accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
-        excess = max(0.0, dirt.counters[REMAINING] / d_req - 1.0) if d_req > 0.0 else 0.0
-        for i in range(world.agents.shape[0]):
-            gains[i, 0] += world.agents[i].vacuumed
-            gains[i, 1] += world.agents[i].energy
-            gains[i, 2] += excess
-        tick_open[0] = False
-        played += 1
 
 
 @kernel

@@ -217,6 +217,39 @@ def _external_target(
     return strategy, target, PATROL
 
 
+@inline_kernel
+def _take_choice(
+    planner: np.record,
+    i: int,
+    choices: np.ndarray,
+    presets: np.ndarray,
+    planned: np.ndarray,
+    checkpoint: bool,
+) -> tuple[int, int]:
+    """Agent i's external choice and preset target, or CHOICE_NONE after marking it awaiting."""
+    choice, preset = choices[i], presets[i]
+    if choice == CHOICE_NONE:
+        planner.awaiting, planner.checkpoint = True, checkpoint
+        planned[i] = False
+        return CHOICE_NONE, -1
+    choices[i], presets[i] = CHOICE_NONE, -1
+    planner.awaiting = False
+    return choice, preset
+
+
+@inline_kernel
+def _start_trip(
+    planner: np.record, fleet: Fleet, i: int, target: int, strategy: int, kind: int
+) -> None:
+    """Begin a trip and count it: a strategy's trip, a forced trip home, or a Return."""
+    _begin_trip(planner, target, strategy, kind)
+    if kind == PATROL:
+        fleet.stats[i, STAT_TRIPS] += 1
+        fleet.selections[i, strategy] += 1
+    else:
+        fleet.stats[i, STAT_FORCED_HOME if kind == HOME_BATTERY else STAT_RETURNS] += 1
+
+
 @kernel
 def plan_fleet(
     t: int,
@@ -299,16 +332,12 @@ def plan_fleet(
             planner.mode = DECIDE
         if planner.mode == DECIDE:
             if external:
-                choice, preset = choices[i], presets[i]
+                choice, preset = _take_choice(planner, i, choices, presets, planned, False)
                 if choice == CHOICE_NONE:
-                    planner.awaiting, planner.checkpoint = True, False
-                    planned[i] = False
                     n_awaiting += 1
                     if one_at_a_time:
                         return n_awaiting
                     continue
-                choices[i], presets[i] = CHOICE_NONE, -1
-                planner.awaiting = False
                 at_base = pos == graph.base
                 if choice == CHOICE_WAIT and at_base:
                     if _start_rest(planner, fleet.stats, i, WAIT_CHECK, params.t_wait, params):
@@ -350,12 +379,7 @@ def plan_fleet(
                 else:
                     fleet.stats[i, STAT_REST_TICKS] += 1
                 continue
-            _begin_trip(planner, target, strategy, kind)
-            if kind == PATROL:
-                fleet.stats[i, STAT_TRIPS] += 1
-                fleet.selections[i, strategy] += 1
-            else:
-                fleet.stats[i, STAT_FORCED_HOME if kind == HOME_BATTERY else STAT_RETURNS] += 1
+            _start_trip(planner, fleet, i, target, strategy, kind)
         # TRAVEL: the Return check every T_check ticks of moving, then one GPG step.
         if (
             params.use_return
@@ -364,28 +388,19 @@ def plan_fleet(
         ):
             low = agent.battery < params.k_return * b_max
             if external and low:
-                choice, preset = choices[i], presets[i]
+                choice, preset = _take_choice(planner, i, choices, presets, planned, True)
                 if choice == CHOICE_NONE:
-                    planner.awaiting, planner.checkpoint = True, True
-                    planned[i] = False
                     n_awaiting += 1
                     if one_at_a_time:
                         return n_awaiting
                     continue
-                choices[i], presets[i] = CHOICE_NONE, -1
-                planner.awaiting = False
             while planner.next_check <= planner.moved_since_charge:
                 planner.next_check += params.t_check
             if external and low and (1 <= choice <= 4 or choice == CHOICE_RETURN):
                 strategy, target, kind = _external_target(
                     choice, preset, i, now, graph, rows, world, order, fleet, params, rng
                 )
-                _begin_trip(planner, target, strategy, kind)
-                if kind == PATROL:
-                    fleet.stats[i, STAT_TRIPS] += 1
-                    fleet.selections[i, strategy] += 1
-                else:
-                    fleet.stats[i, STAT_FORCED_HOME if kind == HOME_BATTERY else STAT_RETURNS] += 1
+                _start_trip(planner, fleet, i, target, strategy, kind)
             elif (
                 not external
                 and low
