@@ -225,3 +225,12 @@ def test_an_episode_records_as_a_gif(tmp_path):
     assert 2 <= len(frames) <= 13 and frames[0].shape[:2] == (20, 28)
     with pytest.raises(ValueError, match="must end in .gif or .mp4"):
         ccpp_env.envs.save_animation(frames, tmp_path / "x.avi")
+
+
+@pytest.mark.parametrize("mode", ["move", "strategy"])
+def test_pettingzoo_seed_test(mode):
+    from pettingzoo.test import parallel_seed_test
+
+    parallel_seed_test(
+        lambda: ccpp_env.parallel_env(map_str=WALLED, n_agents=3, action_mode=mode), num_cycles=50
+    )

@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ccpp_env.config import ModelConfig
-from ccpp_env.core.dirt import REMAINING, init_dirt
+from ccpp_env.core.dirt import init_dirt
 from ccpp_env.core.graph import Graph
 from ccpp_env.core.metrics import init_metrics
 from ccpp_env.core.visit_order import init_visit_order
@@ -87,12 +87,6 @@ class Driver:
     def tick(self) -> int:
         """Ticks completed in this episode."""
         return int(self.world.clock[0])
-
-    def excess(self) -> float:
-        """max(0, D_t / D_req - 1) now."""
-        if not self.d_req:
-            return 0.0
-        return max(0.0, float(self.dirt.counters[REMAINING]) / self.d_req - 1.0)
 
 
 class MoveDriver(Driver):

@@ -106,7 +106,7 @@ class CCPPEnv(ParallelEnv):
 
     ``infos[agent]``: ``tick``, ``ticks`` (ticks played by this step, 1), ``forced_return``,
     ``window_closed`` (a 100-tick window just ended) with ``D`` and ``C`` of the last closed
-    window (eqs. 7-8; NaN before the first), ``windows`` (every (D, C) closed during this
+    window (eqs. 7-8; None before the first), ``windows`` (every (D, C) closed during this
     step), ``dirt`` (D_t now) and ``energy`` (the robot's energy used during this step).
 
     ## Arguments
@@ -216,7 +216,7 @@ class CCPPEnv(ParallelEnv):
         )
         self._windows_seen = 0
         self._steps = 0
-        self._last_window = (float("nan"), float("nan"))
+        self._last_window: tuple[float | None, float | None] = (None, None)
         self._driver.reset(self._rng)
         self._driver.observe(self._observer)
         self.agents = self.possible_agents[:]
