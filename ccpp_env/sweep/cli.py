@@ -1,0 +1,73 @@
+"""``ccpp sweep``: run a grid of trials into a SQLite results file."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+from typing import Any
+
+from ccpp_env.sweep.runner import BACKENDS, run_sweep
+from ccpp_env.sweep.spec import expand_grid
+
+
+def _value(text: str) -> Any:
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def _options(items: list[str]) -> dict[str, list[Any]]:
+    options: dict[str, list[Any]] = {}
+    for item in items:
+        name, sep, values = item.partition("=")
+        if not sep or not name:
+            raise ValueError(f"--option {item!r} is not valid; write NAME=VALUE[,VALUE...]")
+        options[name.replace("-", "_")] = [_value(v) for v in values.split(",")]
+    return options
+
+
+def add_sweep(commands: argparse._SubParsersAction) -> None:
+    """Register ``ccpp sweep``."""
+    parser = commands.add_parser(
+        "sweep",
+        help="run a grid of trials into a SQLite results file (resumable)",
+        description="Run every missing trial of a grid; each finished trial is one row of --db.",
+    )
+    parser.add_argument("--maps", default="all", help="comma-separated maps or all")
+    parser.add_argument("--strategies", default="all", help="comma-separated strategies or all")
+    parser.add_argument("--regimes", default="all", help="comma-separated regimes or all")
+    parser.add_argument(
+        "--return-modes", default="charge", help="for regime return: charge, dock or both"
+    )
+    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
+    parser.add_argument("--ticks", type=int, default=500_000, help="ticks per trial")
+    parser.add_argument("--agents", default="20", help="comma-separated numbers of agents")
+    parser.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=V1[,V2...]",
+        help="a ModelConfig field and the values to sweep (repeatable)",
+    )
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (default: 2)")
+    parser.add_argument("--backend", choices=BACKENDS, default="local", help="where trials run")
+    parser.add_argument("--db", default="results.sqlite", help="the SQLite results file")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(handler=sweep_command)
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    """Expand the grid of ``ccpp sweep`` and run what is missing."""
+    modes = "charge,dock" if args.return_modes == "both" else args.return_modes
+    agents = [int(n) for n in str(args.agents).split(",")]
+    specs = expand_grid(
+        args.maps, args.strategies, args.regimes, args.seeds, agents, args.ticks, modes,
+        _options(args.option),
+    )  # fmt: skip
+    summary = run_sweep(specs, args.db, args.workers, args.backend, not args.no_progress)
+    print(
+        f"{summary.requested} trials: {summary.already_stored} already in {args.db}, "
+        f"{summary.ran} run now"
+    )
+    return 0

@@ -1,0 +1,110 @@
+"""Results in SQLite: one row per finished trial, written whole or not at all.
+
+WAL journal and a busy timeout let several sweeps write to one file; a row is inserted in one
+transaction, keyed by the trial's spec, so a sweep killed at any moment leaves finished trials
+and nothing half-written, and a rerun inserts only what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import ccpp_env
+from ccpp_env.sweep.spec import TrialSpec
+from ccpp_env.trial import TrialResult
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS trials (
+    key TEXT PRIMARY KEY,
+    map TEXT NOT NULL,
+    strategy TEXT NOT NULL,
+    regime TEXT NOT NULL,
+    return_mode TEXT NOT NULL,
+    seed INTEGER NOT NULL,
+    n_agents INTEGER NOT NULL,
+    ticks INTEGER NOT NULL,
+    config TEXT NOT NULL,
+    code_version TEXT NOT NULL,
+    D_mean REAL NOT NULL,
+    C_mean REAL NOT NULL,
+    d_req REAL,
+    dirt_arrived INTEGER NOT NULL,
+    dirt_vacuumed INTEGER NOT NULL,
+    dirt_remaining INTEGER NOT NULL,
+    energy REAL NOT NULL,
+    selections TEXT NOT NULL,
+    actions TEXT NOT NULL,
+    seconds REAL NOT NULL,
+    window INTEGER NOT NULL,
+    D BLOB NOT NULL,
+    C BLOB NOT NULL,
+    finished_at REAL NOT NULL
+)
+"""
+
+
+class ResultStore:
+    """A SQLite file of trial results.
+
+    Args:
+        path: the database file (created if missing).
+        timeout: seconds to wait for another writer's lock.
+    """
+
+    def __init__(self, path: str | Path, timeout: float = 60.0) -> None:
+        self.path = Path(path)
+        self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA synchronous=NORMAL")
+        self._db.execute(SCHEMA)
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._db.close()
+
+    def __enter__(self) -> ResultStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def done_keys(self) -> set[str]:
+        """Keys of the trials already stored."""
+        return {key for (key,) in self._db.execute("SELECT key FROM trials")}
+
+    def add(self, spec: TrialSpec, result: TrialResult) -> bool:
+        """Store one finished trial in one transaction; False if it was there already."""
+        row = (
+            spec.key, spec.map_name, spec.strategy, spec.regime, spec.return_mode, spec.seed,
+            spec.n_agents, spec.ticks, json.dumps(spec.as_dict(), sort_keys=True),
+            ccpp_env.__version__, result.D_mean, result.C_mean, result.d_req,
+            result.dirt_arrived, result.dirt_vacuumed, result.dirt_remaining, result.energy,
+            json.dumps(dict(result.selections)), json.dumps(dict(result.actions)),
+            result.seconds, result.config.window,
+            np.asarray(result.D, dtype="<f8").tobytes(),
+            np.asarray(result.C, dtype="<f8").tobytes(), time.time(),
+        )  # fmt: skip
+        marks = ",".join("?" * len(row))
+        cursor = self._db.execute(f"INSERT OR IGNORE INTO trials VALUES ({marks})", row)
+        return cursor.rowcount == 1
+
+    def rows(self) -> Iterator[dict[str, Any]]:
+        """Every stored trial as a dict, with ``D`` and ``C`` as numpy arrays."""
+        cursor = self._db.execute("SELECT * FROM trials ORDER BY map, strategy, regime, seed")
+        names = [column[0] for column in cursor.description]
+        for values in cursor:
+            row = dict(zip(names, values, strict=True))
+            row["D"] = np.frombuffer(row["D"], dtype="<f8")
+            row["C"] = np.frombuffer(row["C"], dtype="<f8")
+            yield row
+
+    def count(self) -> int:
+        """Number of stored trials."""
+        return int(self._db.execute("SELECT COUNT(*) FROM trials").fetchone()[0])

@@ -1,0 +1,100 @@
+"""Sweeps: grids, resumable SQLite storage, worker processes, interruption."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ccpp_env
+from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_grid_spells_out_every_combination_once():
+    specs = expand_grid("b,d", "pgs,amtds-esc", "usual,return", seeds=2, ticks=100,
+                        return_modes="charge,dock")  # fmt: skip
+    # 2 maps x 2 strategies x (usual + return with charge and with dock) x 2 seeds
+    assert len(specs) == 24 and len({s.key for s in specs}) == 24
+    assert {s.return_mode for s in specs if s.regime == "return"} == {"charge", "dock"}
+    full = expand_grid("all", "all", "all", seeds=5, ticks=500_000)
+    assert len(full) == 4 * 6 * 4 * 5
+    with pytest.raises(ValueError, match="strategies='greedy'"):
+        expand_grid(strategies="greedy")
+    with pytest.raises(ValueError, match="epsilon=2"):
+        TrialSpec("b", "pgs", "usual", 0, options=(("epsilon", 2),))
+
+
+def test_small_sweep_on_two_workers_stores_exactly_run_trial(tmp_path):
+    db = tmp_path / "results.sqlite"
+    specs = expand_grid("d", "pgs,rs", "usual,wait", seeds=2, ticks=2000)
+    summary = run_sweep(specs, db, workers=2)
+    assert (summary.requested, summary.already_stored, summary.ran) == (8, 0, 8)
+    with ResultStore(db) as store:
+        rows = {row["key"]: row for row in store.rows()}
+    assert set(rows) == {s.key for s in specs}
+    for spec in specs[:3]:
+        expected = ccpp_env.run_trial(**spec.run_kwargs())
+        np.testing.assert_array_equal(rows[spec.key]["D"], expected.D)
+        np.testing.assert_array_equal(rows[spec.key]["C"], expected.C)
+        assert rows[spec.key]["dirt_arrived"] == expected.dirt_arrived
+    again = run_sweep(specs, db, workers=2)
+    assert (again.already_stored, again.ran) == (8, 0)
+
+
+def _sweep_command(
+    db: Path, seeds: int, strategies: str = "r,pgs,rs", ticks: int = 20000
+) -> list[str]:
+    return [
+        sys.executable, "-m", "ccpp_env.cli", "sweep", "--maps", "d", "--strategies",
+        strategies, "--regimes", "usual", "--seeds", str(seeds), "--ticks", str(ticks),
+        "--workers", "2", "--db", str(db), "--no-progress",
+    ]  # fmt: skip
+
+
+def _count(db: Path) -> int:
+    try:
+        with sqlite3.connect(db, timeout=30) as connection:
+            return int(connection.execute("SELECT COUNT(*) FROM trials").fetchone()[0])
+    except sqlite3.OperationalError:
+        return 0
+
+
+def test_a_sweep_killed_mid_run_resumes_to_exactly_the_expected_rows(tmp_path):
+    db = tmp_path / "results.sqlite"
+    command = _sweep_command(db, seeds=20, ticks=150_000)  # 60 trials, seconds of work
+    process = subprocess.Popen(command, cwd=ROOT, start_new_session=True)
+    deadline = time.time() + 240
+    while _count(db) < 3 and time.time() < deadline and process.poll() is None:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)  # the sweep and its workers, at once
+    process.wait()
+    kept = _count(db)
+    assert 3 <= kept < 60  # finished trials survived, the sweep had not ended
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert f"{kept} already in" in done.stdout
+    with sqlite3.connect(db) as connection:
+        keys = [key for (key,) in connection.execute("SELECT key FROM trials")]
+        assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    expected = {s.key for s in expand_grid("d", "r,pgs,rs", "usual", seeds=20, ticks=150_000)}
+    assert len(keys) == len(set(keys)) == 60 and set(keys) == expected
+
+
+def test_two_sweeps_can_write_to_one_database_at_once(tmp_path):
+    db = tmp_path / "results.sqlite"
+    first = subprocess.Popen(_sweep_command(db, 4, "r,pgs"), cwd=ROOT)
+    second = subprocess.Popen(_sweep_command(db, 4, "pgs,rs"), cwd=ROOT)
+    assert first.wait(timeout=600) == 0 and second.wait(timeout=600) == 0
+    with sqlite3.connect(db) as connection:
+        keys = [key for (key,) in connection.execute("SELECT key FROM trials")]
+        assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    assert len(keys) == len(set(keys)) == 12  # r, pgs, rs x 4 seeds; pgs run once
