@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # Extras the test suite needs. torch comes first, pinned to the CPU wheel on these machines'
 # disk: any other version (as a dependency of stable-baselines3) pulls a CUDA build of GBs.
 TORCH := torch==2.13.0
-EXTRAS := dev,train,plot
+EXTRAS := dev,train,plot,ray
 
 .PHONY: setup setup-all test lint typecheck pytest demo bench clean clean-cache
 

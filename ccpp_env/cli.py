@@ -29,7 +29,7 @@ from typing import Any
 from ccpp_env.cli_args import FALSE_WORDS, TRUE_WORDS, field_docs
 from ccpp_env.config import CHOICES, ModelConfig
 from ccpp_env.maps import MAP_NAMES
-from ccpp_env.sweep.cli import add_sweep
+from ccpp_env.sweep.cli import add_report, add_sweep
 from ccpp_env.trial import run_trial
 
 #: Extra spellings of model options (``--agents`` as in ``run_trial(n_agents=...)``).
@@ -247,7 +247,11 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 #: The subcommands, each an ``add_<name>(subparsers)`` function.
-COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (add_run, add_sweep)
+COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
+    add_run,
+    add_sweep,
+    add_report,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

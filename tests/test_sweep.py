@@ -98,3 +98,47 @@ def test_two_sweeps_can_write_to_one_database_at_once(tmp_path):
         keys = [key for (key,) in connection.execute("SELECT key FROM trials")]
         assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     assert len(keys) == len(set(keys)) == 12  # r, pgs, rs x 4 seeds; pgs run once
+
+
+def test_report_renders_figures_and_tables_from_a_small_database(tmp_path):
+    pytest.importorskip("matplotlib")
+    from ccpp_env.cli import main
+
+    db = tmp_path / "results.sqlite"
+    specs = expand_grid("d", "pgs,amtds-esc", "usual,return", seeds=2, ticks=3000,
+                        return_modes="charge,dock")  # fmt: skip
+    run_sweep(specs, db, workers=1)
+    assert main(["report", "--db", str(db), "--out", str(tmp_path / "out")]) == 0
+    out = tmp_path / "out"
+    assert (out / "fig3_map_d.png").stat().st_size > 10_000
+    with (out / "paper_fig3.csv").open() as handle:
+        lines = handle.read().splitlines()
+    assert lines[0] == "map,strategy,regime,return_mode,seeds,ticks,D_mean,D_se,C_mean,C_se"
+    assert len(lines) == 1 + 2 * 3  # 2 strategies x (usual, return-charge, return-dock)
+    first = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=0)
+    second = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=1)
+    row = next(line for line in lines if line.startswith("d,amtds-esc,return,charge"))
+    assert float(row.split(",")[6]) == pytest.approx((first.D_mean + second.D_mean) / 2, 1e-3)
+    assert "| d | pgs | usual | charge | 2 |" in (out / "summary.md").read_text()
+    with pytest.raises(ValueError, match="holds no trials"):
+        from ccpp_env.sweep.report import report
+
+        report(tmp_path / "empty.sqlite", out)
+
+
+def test_ray_backend_gives_the_numbers_of_the_local_backend(tmp_path):
+    pytest.importorskip("ray")
+    specs = expand_grid("d", "pgs,amtds-esc", "usual,return", seeds=2, ticks=5000)
+    run_sweep(specs, tmp_path / "local.sqlite", workers=2, backend="local")
+    run_sweep(specs, tmp_path / "ray.sqlite", workers=2, backend="ray")
+    with (
+        ResultStore(tmp_path / "local.sqlite") as local,
+        ResultStore(tmp_path / "ray.sqlite") as ray,
+    ):
+        ours = {row["key"]: row for row in local.rows()}
+        theirs = {row["key"]: row for row in ray.rows()}
+    assert ours.keys() == theirs.keys() and len(ours) == 8
+    for key, row in ours.items():
+        np.testing.assert_array_equal(row["D"], theirs[key]["D"])
+        np.testing.assert_array_equal(row["C"], theirs[key]["C"])
+        assert row["energy"] == theirs[key]["energy"]

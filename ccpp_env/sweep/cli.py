@@ -52,6 +52,9 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--workers", type=int, default=2, help="worker processes (default: 2)")
     parser.add_argument("--backend", choices=BACKENDS, default="local", help="where trials run")
+    parser.add_argument(
+        "--address", default=None, help="Ray cluster address (default: start a local one)"
+    )
     parser.add_argument("--db", default="results.sqlite", help="the SQLite results file")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(handler=sweep_command)
@@ -65,9 +68,32 @@ def sweep_command(args: argparse.Namespace) -> int:
         args.maps, args.strategies, args.regimes, args.seeds, agents, args.ticks, modes,
         _options(args.option),
     )  # fmt: skip
-    summary = run_sweep(specs, args.db, args.workers, args.backend, not args.no_progress)
+    summary = run_sweep(
+        specs, args.db, args.workers, args.backend, not args.no_progress, args.address
+    )
     print(
         f"{summary.requested} trials: {summary.already_stored} already in {args.db}, "
         f"{summary.ran} run now"
     )
+    return 0
+
+
+def add_report(commands: argparse._SubParsersAction) -> None:
+    """Register ``ccpp report``."""
+    parser = commands.add_parser(
+        "report",
+        help="figures (PNG) and tables (CSV, Markdown) of a results file",
+        description="Fig. 3-style figures per map and tables of mean D and C over seeds.",
+    )
+    parser.add_argument("--db", default="results.sqlite", help="the SQLite results file")
+    parser.add_argument("--out", default="report", help="folder for the figures and tables")
+    parser.set_defaults(handler=report_command)
+
+
+def report_command(args: argparse.Namespace) -> int:
+    """Write the report of ``ccpp report``."""
+    from ccpp_env.sweep.report import report
+
+    for path in report(args.db, args.out):
+        print(path)
     return 0

@@ -14,7 +14,7 @@ from ccpp_env.sweep.spec import TrialSpec
 from ccpp_env.sweep.store import ResultStore
 from ccpp_env.trial import TrialResult
 
-BACKENDS = ("local",)
+BACKENDS = ("local", "ray")
 
 
 @dataclass(frozen=True)
@@ -37,15 +37,19 @@ def run_sweep(
     workers: int = 2,
     backend: str = "local",
     progress: bool = False,
+    address: str | None = None,
 ) -> SweepSummary:
     """Run every trial of ``specs`` not yet in the database ``db``, storing each as it ends.
 
     Args:
         specs: the trials (duplicates are run once).
         db: the SQLite results file.
-        workers: worker processes (1 runs in this process).
-        backend: ``local`` (processes on this machine).
+        workers: worker processes (1 runs in this process); with Ray, trials in flight per
+            worker slot (a local cluster gets ``workers`` CPUs).
+        backend: ``local`` (processes on this machine) or ``ray`` (tasks on the Ray cluster
+            at ``address``, or on a local one started for the sweep).
         progress: show a progress bar with ETA on stderr.
+        address: the Ray cluster (``ray://...`` or ``auto``); None starts a local one.
 
     Returns:
         The counts of the sweep. Interrupted, it keeps every finished trial; rerun the same
@@ -61,7 +65,9 @@ def run_sweep(
         todo = [spec for spec in unique if spec.key not in done]
         bar = _progress(len(todo)) if progress else None
         try:
-            if workers == 1:
+            if backend == "ray":
+                _run_on_ray(todo, store, workers, bar, address)
+            elif workers == 1:
                 for spec in todo:
                     store.add(spec, run_spec(spec))
                     if bar is not None:
@@ -97,6 +103,40 @@ def _run_in_processes(todo: list[TrialSpec], store: ResultStore, workers: int, b
             for future in pending:
                 future.cancel()
             raise
+
+
+def _run_on_ray(
+    todo: list[TrialSpec], store: ResultStore, workers: int, bar: Any, address: str | None
+) -> None:
+    import ray
+
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address is None:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    try:
+        task = ray.remote(max_retries=3)(run_spec)  # a lost worker's trial runs again
+        slots = 2 * max(workers, int(ray.cluster_resources().get("CPU", workers)))
+        queue = iter(todo)
+        pending = {}
+        for spec in queue:
+            pending[task.remote(spec)] = spec
+            if len(pending) >= slots:
+                break
+        while pending:
+            finished, _ = ray.wait(list(pending), num_returns=1)
+            for ref in finished:
+                store.add(pending.pop(ref), ray.get(ref))
+                if bar is not None:
+                    bar.update()
+                spec_next = next(queue, None)
+                if spec_next is not None:
+                    pending[task.remote(spec_next)] = spec_next
+    finally:
+        if started_here:
+            ray.shutdown()
 
 
 def _progress(total: int) -> Any:

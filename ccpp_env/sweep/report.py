@@ -1,0 +1,170 @@
+"""Tables and Fig. 3-style figures from a results database (``ccpp report``)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import defaultdict
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ccpp_env.sweep.store import ResultStore
+
+#: Panels of a figure, in the paper's order plus the two readings of Return and ``both``.
+PANELS = (("usual", "charge"), ("return", "charge"), ("return", "dock"), ("wait", "charge"),
+          ("both", "charge"))  # fmt: skip
+CSV_COLUMNS = ("map", "strategy", "regime", "return_mode", "seeds", "ticks", "D_mean", "D_se",
+               "C_mean", "C_se")  # fmt: skip
+
+
+def _mean_se(values: list[float]) -> tuple[float, float]:
+    mean = float(np.mean(values))
+    se = float(np.std(values, ddof=1) / math.sqrt(len(values))) if len(values) > 1 else math.nan
+    return mean, se
+
+
+def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Mean and standard error over seeds of D and C.
+
+    One row per map, strategy, regime, Return reading, number of agents and trial length.
+    """
+    groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
+    for row in rows:
+        key = (row["map"], row["strategy"], row["regime"], row["return_mode"], row["n_agents"],
+               row["ticks"])  # fmt: skip
+        groups[key].append(row)
+    table = []
+    for (m, strategy, regime, mode, agents, ticks), members in sorted(groups.items()):
+        d_mean, d_se = _mean_se([r["D_mean"] for r in members])
+        c_mean, c_se = _mean_se([r["C_mean"] for r in members])
+        table.append(
+            dict(
+                map=m,
+                strategy=strategy,
+                regime=regime,
+                return_mode=mode,
+                n_agents=agents,
+                seeds=len(members),
+                ticks=ticks,
+                D_mean=d_mean,
+                D_se=d_se,
+                C_mean=c_mean,
+                C_se=c_se,
+                d_req=members[0]["d_req"],
+            )  # fmt: skip
+        )
+    return table
+
+
+def _series(rows: list[dict[str, Any]], name: str, bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over seeds of a per-window series, averaged into ``bins`` points (tick, value)."""
+    length = min(len(r[name]) for r in rows)
+    mean = np.mean([r[name][:length] for r in rows], axis=0)
+    edges = np.linspace(0, length, min(bins, length) + 1).astype(int)
+    values = np.array([mean[a:b].mean() for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    window = rows[0]["window"]
+    ticks = (edges[:-1] + edges[1:]) / 2 * window
+    return ticks, values
+
+
+def write_figures(rows: list[dict[str, Any]], out: Path, n_agents: int = 20) -> list[Path]:
+    """One PNG per map: D (top) and C (bottom) against time, a panel per regime."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    by_map: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for row in rows:
+        if row["n_agents"] == n_agents:
+            by_map[row["map"]].append(row)
+    paths = []
+    for m, members in sorted(by_map.items()):
+        panels = [p for p in PANELS if any((r["regime"], r["return_mode"]) == p for r in members)]
+        figure, axes = plt.subplots(2, len(panels), figsize=(3.6 * len(panels), 6),
+                                    sharex=True, squeeze=False)  # fmt: skip
+        for column, (regime, mode) in enumerate(panels):
+            cell = [r for r in members if (r["regime"], r["return_mode"]) == (regime, mode)]
+            for strategy in sorted({r["strategy"] for r in cell}):
+                runs = [r for r in cell if r["strategy"] == strategy]
+                for row_index, name in ((0, "D"), (1, "C")):
+                    ticks, values = _series(runs, name, bins=100)
+                    axes[row_index, column].plot(ticks, values, label=strategy, linewidth=1)
+            d_req = members[0]["d_req"]
+            if d_req:
+                axes[0, column].axhline(d_req, color="red", linestyle="--", linewidth=1)
+            axes[1, column].axhline(15 * n_agents / 20, color="red", linestyle="--", linewidth=1)
+            title = regime if regime != "return" else f"return ({mode})"
+            axes[0, column].set_title(title)
+            axes[1, column].set_xlabel("tick")
+        axes[0, 0].set_ylabel("D (dirt, eq. 7)")
+        axes[1, 0].set_ylabel("C (energy per tick, eq. 8)")
+        axes[0, -1].legend(fontsize=7)
+        figure.suptitle(f"map ({m}), {n_agents} agents; dashed: D_req and C = 15")
+        figure.tight_layout()
+        path = out / f"fig3_map_{m}.png"
+        figure.savefig(path, dpi=80)
+        plt.close(figure)
+        paths.append(path)
+    return paths
+
+
+def _fmt(value: float, digits: int) -> str:
+    return (
+        "-"
+        if value is None or (isinstance(value, float) and math.isnan(value))
+        else (f"{value:.{digits}f}")
+    )
+
+
+def write_tables(table: list[dict[str, Any]], out: Path, n_agents: int = 20) -> list[Path]:
+    """``paper_fig3.csv`` and ``summary.md`` for ``n_agents``, ``scaling.md`` for all counts."""
+    main = [row for row in table if row["n_agents"] == n_agents]
+    csv_path = out / "paper_fig3.csv"
+    with csv_path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, CSV_COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        for row in main:
+            writer.writerow({k: (round(v, 4) if isinstance(v, float) else v)
+                             for k, v in row.items()})  # fmt: skip
+    lines = ["| map | strategy | regime | return | seeds | D | D/D_req | C | C/15 |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for row in main:
+        ratio = row["D_mean"] / row["d_req"] if row["d_req"] else math.nan
+        lines.append(
+            f"| {row['map']} | {row['strategy']} | {row['regime']} | {row['return_mode']} | "
+            f"{row['seeds']} | {_fmt(row['D_mean'], 1)} +- {_fmt(row['D_se'], 1)} | "
+            f"{_fmt(ratio, 3)} | {_fmt(row['C_mean'], 2)} +- {_fmt(row['C_se'], 2)} | "
+            f"{_fmt(row['C_mean'] / 15, 3)} |"
+        )
+    summary = out / "summary.md"
+    summary.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    counts = sorted({row["n_agents"] for row in table})
+    scaling_lines = ["| map | strategy | regime | return | agents | seeds | D/D_req | C |",
+                     "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for row in table:
+        if len(counts) > 1:
+            ratio = row["D_mean"] / row["d_req"] if row["d_req"] else math.nan
+            scaling_lines.append(
+                f"| {row['map']} | {row['strategy']} | {row['regime']} | {row['return_mode']} "
+                f"| {row['n_agents']} | {row['seeds']} | {_fmt(ratio, 3)} | "
+                f"{_fmt(row['C_mean'], 2)} |"
+            )
+    scaling = out / "scaling.md"
+    scaling.write_text("\n".join(scaling_lines) + "\n", encoding="utf-8")
+    return [csv_path, summary, scaling]
+
+
+def report(db: str | Path, out: str | Path) -> list[Path]:
+    """Write the figures and tables of the results in ``db`` into the folder ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with ResultStore(db) as store:
+        if store.count() == 0:
+            raise ValueError(f"db={str(db)!r} holds no trials: run a sweep first")
+        rows = list(store.rows())
+    table = summarize(rows)
+    return write_tables(table, out) + write_figures(rows, out)
