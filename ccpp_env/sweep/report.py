@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import math
 from collections import defaultdict
 from collections.abc import Iterable
@@ -34,10 +35,10 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         key = (row["map"], row["strategy"], row["regime"], row["return_mode"], row["n_agents"],
-               row["ticks"])  # fmt: skip
+               row["ticks"], _options(row))  # fmt: skip
         groups[key].append(row)
     table = []
-    for (m, strategy, regime, mode, agents, ticks), members in sorted(groups.items()):
+    for (m, strategy, regime, mode, agents, ticks, options), members in sorted(groups.items()):
         d_mean, d_se = _mean_se([r["D_mean"] for r in members])
         c_mean, c_se = _mean_se([r["C_mean"] for r in members])
         table.append(
@@ -54,9 +55,16 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
                 C_mean=c_mean,
                 C_se=c_se,
                 d_req=members[0]["d_req"],
-            )  # fmt: skip
+                options=options,
+            )
         )
     return table
+
+
+def _options(row: dict[str, Any]) -> str:
+    """The trial's model options other than ``return_mode``, as ``name=value`` text."""
+    options = json.loads(row["config"])["options"]
+    return ", ".join(f"{k}={v}" for k, v in sorted(options.items()) if k != "return_mode")
 
 
 def _series(rows: list[dict[str, Any]], name: str, bins: int) -> tuple[np.ndarray, np.ndarray]:
@@ -79,7 +87,7 @@ def write_figures(rows: list[dict[str, Any]], out: Path, n_agents: int = 20) -> 
 
     by_map: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
-        if row["n_agents"] == n_agents:
+        if row["n_agents"] == n_agents and not _options(row):
             by_map[row["map"]].append(row)
     paths = []
     for m, members in sorted(by_map.items()):
@@ -121,8 +129,12 @@ def _fmt(value: float, digits: int) -> str:
 
 
 def write_tables(table: list[dict[str, Any]], out: Path, n_agents: int = 20) -> list[Path]:
-    """``paper_fig3.csv`` and ``summary.md`` for ``n_agents``, ``scaling.md`` for all counts."""
-    main = [row for row in table if row["n_agents"] == n_agents]
+    """Write the tables of the report.
+
+    ``paper_fig3.csv`` and ``summary.md`` hold ``n_agents`` with the paper's parameters,
+    ``scaling.md`` every number of agents, ``options.md`` the runs with other model options.
+    """
+    main = [row for row in table if row["n_agents"] == n_agents and not row["options"]]
     csv_path = out / "paper_fig3.csv"
     with csv_path.open("w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, CSV_COLUMNS, extrasaction="ignore")
@@ -130,32 +142,35 @@ def write_tables(table: list[dict[str, Any]], out: Path, n_agents: int = 20) -> 
         for row in main:
             writer.writerow({k: (round(v, 4) if isinstance(v, float) else v)
                              for k, v in row.items()})  # fmt: skip
-    lines = ["| map | strategy | regime | return | seeds | D | D/D_req | C | C/15 |",
-             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for row in main:
-        ratio = row["D_mean"] / row["d_req"] if row["d_req"] else math.nan
-        lines.append(
-            f"| {row['map']} | {row['strategy']} | {row['regime']} | {row['return_mode']} | "
-            f"{row['seeds']} | {_fmt(row['D_mean'], 1)} +- {_fmt(row['D_se'], 1)} | "
-            f"{_fmt(ratio, 3)} | {_fmt(row['C_mean'], 2)} +- {_fmt(row['C_se'], 2)} | "
-            f"{_fmt(row['C_mean'] / 15, 3)} |"
-        )
     summary = out / "summary.md"
-    summary.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    counts = sorted({row["n_agents"] for row in table})
-    scaling_lines = ["| map | strategy | regime | return | agents | seeds | D/D_req | C |",
-                     "|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for row in table:
-        if len(counts) > 1:
-            ratio = row["D_mean"] / row["d_req"] if row["d_req"] else math.nan
-            scaling_lines.append(
-                f"| {row['map']} | {row['strategy']} | {row['regime']} | {row['return_mode']} "
-                f"| {row['n_agents']} | {row['seeds']} | {_fmt(ratio, 3)} | "
-                f"{_fmt(row['C_mean'], 2)} |"
-            )
+    _markdown(summary, main, ("map", "strategy", "regime", "return_mode", "seeds"), full=True)
     scaling = out / "scaling.md"
-    scaling.write_text("\n".join(scaling_lines) + "\n", encoding="utf-8")
-    return [csv_path, summary, scaling]
+    counts = {row["n_agents"] for row in table}
+    scaled = [row for row in table if len(counts) > 1 and not row["options"]]
+    _markdown(scaling, scaled, ("map", "strategy", "regime", "return_mode", "n_agents", "seeds"))
+    options = out / "options.md"
+    varied = [row for row in table if row["options"]]
+    _markdown(options, varied, ("options", "map", "strategy", "regime", "return_mode", "seeds"))
+    return [csv_path, summary, scaling, options]
+
+
+def _markdown(
+    path: Path, rows: list[dict[str, Any]], keys: tuple[str, ...], full: bool = False
+) -> None:
+    """A Markdown table of ``rows``: the ``keys``, then D (with se), D/D_req, C (with se)."""
+    head = [*keys, "D", "D/D_req", "C", "C/15"] if full else [*keys, "D/D_req", "C"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in rows:
+        ratio = row["D_mean"] / row["d_req"] if row["d_req"] else math.nan
+        c = f"{_fmt(row['C_mean'], 2)} +- {_fmt(row['C_se'], 2)}"
+        values = [str(row[key]) for key in keys]
+        if full:
+            values += [f"{_fmt(row['D_mean'], 1)} +- {_fmt(row['D_se'], 1)}", _fmt(ratio, 3), c,
+                       _fmt(row["C_mean"] / 15, 3)]  # fmt: skip
+        else:
+            values += [_fmt(ratio, 3), c]
+        lines.append("| " + " | ".join(values) + " |")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def report(db: str | Path, out: str | Path) -> list[Path]:
