@@ -193,3 +193,18 @@ def test_env_speed_benchmark_runs_and_prints_both_modes():
     lines = [line.split() for line in done.stdout.splitlines()[1:]]
     assert [line[0] for line in lines] == ["move", "strategy"]
     assert all(float(line[2]) > 0 and float(line[5]) > 0 for line in lines)
+
+
+def test_train_speed_benchmark_runs():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/train_speed.py", "--map", "d", "--agents", "3",
+         "--copies", "2", "--steps", "20", "--ppo-steps", "256"],
+        cwd=root, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "ccpp_env.vector" in done.stdout and "PPO training:" in done.stdout
