@@ -142,3 +142,23 @@ def test_ray_backend_gives_the_numbers_of_the_local_backend(tmp_path):
         np.testing.assert_array_equal(row["D"], theirs[key]["D"])
         np.testing.assert_array_equal(row["C"], theirs[key]["C"])
         assert row["energy"] == theirs[key]["energy"]
+
+
+def test_sweep_command_reads_option_values_as_their_types(tmp_path, capsys):
+    import json
+
+    from ccpp_env.cli import main
+
+    db = tmp_path / "results.sqlite"
+    argv = ["sweep", "--maps", "d", "--strategies", "pgs", "--regimes", "wait", "--seeds", "1",
+            "--ticks", "500", "--workers", "1", "--db", str(db), "--no-progress",
+            "--option", "wait_at_start=true,false", "--option", "epsilon=0.1"]  # fmt: skip
+    assert main(argv) == 0
+    with ResultStore(db) as store:
+        options = sorted(
+            (json.loads(r["config"])["options"]["wait_at_start"], r["config"]) for r in store.rows()
+        )
+    assert [flag for flag, _ in options] == [False, True]
+    assert all('"epsilon": 0.1' in config for _, config in options)
+    assert main(["sweep", "--option", "bogus=1", "--db", str(db)]) == 2
+    assert "unknown model option" in capsys.readouterr().err

@@ -3,27 +3,26 @@
 from __future__ import annotations
 
 import argparse
-import ast
 from typing import Any
 
 from ccpp_env.sweep.runner import BACKENDS, run_sweep
 from ccpp_env.sweep.spec import expand_grid
 
 
-def _value(text: str) -> Any:
-    try:
-        return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-        return text
-
-
 def _options(items: list[str]) -> dict[str, list[Any]]:
+    """``NAME=V1,V2`` items as {field: values}, each value read as the field's type."""
+    from ccpp_env.cli import UsageError, _split, model_option_specs
+
+    specs = {spec.name: spec for spec in model_option_specs()}
     options: dict[str, list[Any]] = {}
     for item in items:
-        name, sep, values = item.partition("=")
-        if not sep or not name:
-            raise ValueError(f"--option {item!r} is not valid; write NAME=VALUE[,VALUE...]")
-        options[name.replace("-", "_")] = [_value(v) for v in values.split(",")]
+        name, text = _split(item, "--option")
+        if name not in specs:
+            raise UsageError(f"--option {name}: unknown model option")
+        try:
+            options[name] = [specs[name].parse(value) for value in text.split(",")]
+        except argparse.ArgumentTypeError as error:
+            raise UsageError(f"--option: {error}") from None
     return options
 
 
