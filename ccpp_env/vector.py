@@ -6,6 +6,10 @@ sequence). A copy whose episode ends is reset at once; its slots report ``done``
 ``infos[slot]["TimeLimit.truncated"] = True`` (the task never terminates, the episode is cut)
 and ``"terminal_observation"``, so SB3 bootstraps the value correctly. ``action_masks()``
 serves sb3-contrib's MaskablePPO.
+
+One compiled call steps the drivers of all K copies (``ccpp_env.envs.batch``): a Python loop
+over ``env.step`` would pay the entry price of a compiled call and the dicts of the PettingZoo
+API K times per step (``benchmarks/train_speed.py`` measures both against SuperSuit).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import gymnasium
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
+from ccpp_env.envs.batch import DriverBatch
 from ccpp_env.envs.parallel import CCPPEnv
 
 
@@ -48,33 +53,32 @@ class CCPPVecEnv(VecEnv):
         self._actions = np.zeros(self.num_envs, dtype=np.int64)
         self._masks = np.ones((self.num_envs, n_actions), dtype=np.bool_)
         self._episode_seeds: list[np.random.SeedSequence | None] = [None] * num_envs
+        self._batch: DriverBatch | None = None
 
     # ------------------------------------------------------------------ stepping
     def reset(self) -> np.ndarray:
         """Reset every copy (with the seeds given to ``seed``, if any)."""
-        observations = np.empty((self.num_envs, *self._obs_shape), np.float32)
+        first = self._seeds[0]  # seed(s) sets slot j's seed to s + j: copy k takes s + k
         for k in range(len(self.envs)):
-            seed = self._seeds[k * self.n_agents]
-            if seed is not None:
-                self._episode_seeds[k] = np.random.SeedSequence(seed)
-            self._reset_copy(k, observations)
+            if first is not None:
+                self._episode_seeds[k] = np.random.SeedSequence(first + k)
+            self._reset_copy(k)
         self._reset_seeds()
-        return observations
+        self._batch = DriverBatch(
+            [env.driver for env in self.envs], [env.observer for env in self.envs]
+        )
+        self._masks = self._batch.masks()
+        return self._batch.observations()
 
-    def _reset_copy(self, k: int, observations: np.ndarray) -> None:
+    def _reset_copy(self, k: int) -> None:
         sequence = self._episode_seeds[k]
         seed = None
         if sequence is not None:  # copy k's next seed: its own reproducible sequence
             child = sequence.spawn(1)[0]
             seed = int(child.generate_state(1)[0])
-        obs, _ = self.envs[k].reset(seed=seed)
-        self._write(k, obs, observations)
-
-    def _write(self, k: int, obs: dict[str, Any], observations: np.ndarray) -> None:
-        start = k * self.n_agents
-        for i, agent in enumerate(self.agents):
-            observations[start + i] = obs[agent]["observation"]
-            self._masks[start + i] = obs[agent]["action_mask"].astype(bool)
+        self.envs[k].reset(seed=seed)
+        if self._batch is not None:
+            self._batch.refresh(k, self.envs[k].observer)
 
     def step_async(self, actions: np.ndarray) -> None:
         """Store the actions of every slot."""
@@ -82,27 +86,31 @@ class CCPPVecEnv(VecEnv):
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         """Step every copy; reset the copies whose episode ended."""
-        n = self.n_agents
-        observations = np.empty((self.num_envs, *self._obs_shape), np.float32)
+        assert self._batch is not None, "call reset() before step()"
+        n, copies = self.n_agents, len(self.envs)
+        actions = self._actions.reshape(copies, n).copy()
+        actions[(actions < 0) | (actions >= self._masks.shape[1])] = 0  # counts as action 0
+        ticks_left = np.array([env.ticks_left for env in self.envs], dtype=np.int64)
+        gains, played = self._batch.step(actions, ticks_left)
         rewards = np.empty(self.num_envs, dtype=np.float32)
         dones = np.zeros(self.num_envs, dtype=bool)
-        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        infos: list[dict[str, Any]] = []
+        ended = []
         for k, env in enumerate(self.envs):
-            chosen = self._actions[k * n : (k + 1) * n]
-            obs, reward, _, truncation, info = env.step(
-                dict(zip(self.agents, chosen.tolist(), strict=True))
-            )
-            self._write(k, obs, observations)
-            for i, agent in enumerate(self.agents):
-                rewards[k * n + i] = reward[agent]
-                infos[k * n + i] = dict(info[agent])
-            if any(truncation.values()):
-                dones[k * n : (k + 1) * n] = True
-                for i in range(n):
-                    slot = k * n + i
-                    infos[slot]["terminal_observation"] = observations[slot].copy()
-                    infos[slot]["TimeLimit.truncated"] = True
-                self._reset_copy(k, observations)
+            reward, truncated, info = env.conclude_step(gains[k], int(played[k]))
+            rewards[k * n : (k + 1) * n] = reward
+            infos.extend(info)
+            if truncated:
+                ended.append(k)
+        observations = self._batch.observations()
+        for k in ended:
+            dones[k * n : (k + 1) * n] = True
+            for slot in range(k * n, (k + 1) * n):
+                infos[slot]["terminal_observation"] = observations[slot].copy()
+                infos[slot]["TimeLimit.truncated"] = True
+            self._reset_copy(k)
+            observations[k * n : (k + 1) * n] = self.envs[k].observer.observations
+        self._masks = self._batch.masks()
         return observations, rewards, dones, infos
 
     def action_masks(self) -> np.ndarray:

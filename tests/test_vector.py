@@ -9,6 +9,7 @@ sb3 = pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.env_checker import check_env  # noqa: E402
 from stable_baselines3.common.vec_env import VecCheckNan  # noqa: E402
 
+import ccpp_env  # noqa: E402
 from ccpp_env.vector import SingleAgentEnv, make_vec_env  # noqa: E402
 
 SMALL = dict(map_name="d", n_agents=4, max_cycles=60)
@@ -47,6 +48,44 @@ def test_copies_differ_and_a_seed_repeats_the_run():
     assert not all(np.array_equal(a, b) for a, b in zip(first, other, strict=True))
     obs = first[-3].reshape(3, 4, -1)  # at tick 0 every copy looks alike: compare later
     assert not np.array_equal(obs[0], obs[1])  # copy 0 and copy 1 have other seeds
+
+
+@pytest.mark.parametrize("mode", ["move", "strategy"])
+def test_the_batched_step_equals_stepping_each_copy_on_its_own(mode):
+    # One compiled call steps all copies; it must leave each copy exactly where its own
+    # env.step would, across episode ends (max_cycles=60, 130 steps).
+    venv = make_vec_env(3, action_mode=mode, **SMALL)
+    venv.seed(11)
+    obs = venv.reset()
+    alone = [ccpp_env.parallel_env(action_mode=mode, **SMALL) for _ in range(3)]
+    seeds = [np.random.SeedSequence(11 + k) for k in range(3)]
+
+    def reset_alone(k):
+        seed = int(seeds[k].spawn(1)[0].generate_state(1)[0])
+        return alone[k].reset(seed=seed)[0]
+
+    expected = [reset_alone(k) for k in range(3)]
+    rng = np.random.default_rng(2)
+    for _ in range(130):
+        for k, env in enumerate(alone):
+            for i, agent in enumerate(env.possible_agents):
+                assert np.array_equal(obs[4 * k + i], expected[k][agent]["observation"])
+                assert np.array_equal(venv.action_masks()[4 * k + i],
+                                      expected[k][agent]["action_mask"].astype(bool))  # fmt: skip
+        actions = random_masked(venv, rng)
+        obs, rewards, dones, infos = venv.step(actions)
+        for k, env in enumerate(alone):
+            chosen = {a: int(actions[4 * k + i]) for i, a in enumerate(env.possible_agents)}
+            expected[k], reward, _, truncation, info = env.step(chosen)
+            for i, agent in enumerate(env.possible_agents):
+                slot = 4 * k + i
+                assert rewards[slot] == np.float32(reward[agent])
+                assert dones[slot] == truncation[agent]
+                assert {key: infos[slot][key] for key in info[agent]} == info[agent]
+            if truncation["robot_0"]:
+                terminal = expected[k]["robot_0"]["observation"]
+                assert np.array_equal(infos[4 * k]["terminal_observation"], terminal)
+                expected[k] = reset_alone(k)
 
 
 def test_time_limit_truncation_is_reported_the_sb3_way():

@@ -221,7 +221,8 @@ class CCPPEnv(ParallelEnv):
         self._driver.observe(self._observer)
         self.agents = self.possible_agents[:]
         zeros = [0.0] * self.config.n_agents
-        return self._observations(), self._infos(self.tick, 0, [], zeros)
+        infos = self._infos(self.tick, 0, [], zeros)
+        return self._observations(), dict(zip(self.possible_agents, infos, strict=True))
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Play one tick (move mode) or up to the next decision (strategy mode).
@@ -235,20 +236,53 @@ class CCPPEnv(ParallelEnv):
             count=self.config.n_agents,
         )
         chosen[(chosen < 0) | (chosen >= self._driver.n_actions)] = 0
-        gains, ticks = self._driver.step(chosen, self.max_ticks - self.tick, self._observer)
+        gains, ticks = self._driver.step(chosen, self.ticks_left, self._observer)
+        reward, truncated, info = self.conclude_step(gains, ticks)
+        agents = self.possible_agents
+        return (
+            self._observations(),
+            dict(zip(agents, reward.tolist(), strict=True)),
+            dict.fromkeys(agents, False),
+            dict.fromkeys(agents, truncated),
+            dict(zip(agents, info, strict=True)),
+        )
+
+    def conclude_step(
+        self, gains: np.ndarray, ticks: int
+    ) -> tuple[np.ndarray, bool, list[dict[str, Any]]]:
+        """The bookkeeping after the driver played a step: rewards, truncation, infos.
+
+        ``step`` calls it; so does the vector env, which steps the drivers of all its copies
+        in one compiled call (``ccpp_env.envs.batch``).
+
+        Args:
+            gains: (n, 3) per robot the dirt vacuumed, the energy used and the excess
+                max(0, D_t / D_req - 1), summed over the ticks played.
+            ticks: ticks the step played.
+
+        Returns:
+            (rewards (n,), whether the episode is truncated, the info of each robot).
+        """
         self._steps += 1
         rewards = self._rewards(gains)
         tick = self.tick
         truncated = tick >= self.max_ticks or self._steps >= self.max_cycles
-        observations = self._observations()
         infos = self._infos(tick, ticks, self._new_windows(), gains[:, 1].tolist())
-        terminations = dict.fromkeys(self.agents, False)
-        truncations = dict.fromkeys(self.agents, truncated)
         if truncated:
             self.agents = []
         if self.render_mode == "human":
             self.render()
-        return observations, rewards, terminations, truncations, infos
+        return rewards, truncated, infos
+
+    @property
+    def ticks_left(self) -> int:
+        """Ticks the episode may still play."""
+        return self.max_ticks - self.tick
+
+    @property
+    def observer(self) -> Observer:
+        """Where the running episode's observations and masks are written."""
+        return self._observer
 
     @property
     def tick(self) -> int:
@@ -277,14 +311,14 @@ class CCPPEnv(ParallelEnv):
             self._last_window = windows[-1]
         return windows
 
-    def _rewards(self, gains: np.ndarray) -> dict[str, float]:
+    def _rewards(self, gains: np.ndarray) -> np.ndarray:
         s = self._settings
         reward = gains[:, 0].copy()
         if s["reward"] in ("paper", "dirt_energy"):
             reward -= s["energy_weight"] * gains[:, 1]
         if s["reward"] == "paper":
             reward -= s["requirement_penalty"] * gains[:, 2]
-        return dict(zip(self.possible_agents, reward.tolist(), strict=True))
+        return reward
 
     def _observations(self) -> dict[str, Any]:
         # Rows of fresh arrays: what a caller keeps is never overwritten by a later step.
@@ -298,17 +332,17 @@ class CCPPEnv(ParallelEnv):
 
     def _infos(
         self, tick: int, ticks: int, windows: list[tuple[float, float]], energy: list[float]
-    ) -> dict[str, dict[str, Any]]:
+    ) -> list[dict[str, Any]]:
         forced = self._driver.forced().tolist()
         d, c = self._last_window
         common = {
             "tick": tick, "ticks": ticks, "window_closed": bool(windows), "windows": windows,
             "D": d, "C": c, "dirt": int(self._driver.dirt.counters[REMAINING]),
         }  # fmt: skip
-        return {
-            a: {**common, "forced_return": forced[i], "energy": energy[i]}
-            for i, a in enumerate(self.possible_agents)
-        }
+        return [
+            {**common, "forced_return": forced[i], "energy": energy[i]}
+            for i in range(len(self.possible_agents))
+        ]
 
     def state(self) -> np.ndarray:
         """The global state (see the class docstring)."""
