@@ -155,7 +155,11 @@ class DriverBatch:
         self.drivers = list(drivers)
         self.observers = list(observers)
         self.moves = isinstance(first, MoveDriver)
-        self._copy_of: Any = _move_copy if self.moves else _strategy_copy
+        if any(type(driver) is not type(first) for driver in drivers):
+            raise ValueError("drivers must all be of one action mode")
+        self._copy_of: Any = _move_copy
+        if not self.moves:
+            self._copy_of = _strategy_copy
         self._copies = List([self._copy_of(d, o) for d, o in zip(drivers, observers, strict=True)])
         self._obs_params = observers[0].params
         n = first.config.n_agents
