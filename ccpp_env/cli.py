@@ -26,6 +26,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from baselines.commands import add_evaluate, add_train
 from ccpp_env.cli_args import FALSE_WORDS, TRUE_WORDS, field_docs
 from ccpp_env.config import CHOICES, ModelConfig
 from ccpp_env.maps import MAP_NAMES
@@ -251,6 +252,8 @@ COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     add_run,
     add_sweep,
     add_report,
+    add_train,
+    add_evaluate,
 )
 
 

@@ -49,8 +49,14 @@ def parse_bool(text: str) -> bool:
     raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
 
 
-def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
-    """Add one ``--field-name`` option per field of dataclass ``cls`` (defaults as given)."""
+def add_dataclass_arguments(
+    parser: argparse.ArgumentParser, cls: type, unset: bool = False
+) -> None:
+    """Add one ``--field-name`` option per field of dataclass ``cls`` (defaults as given).
+
+    With ``unset`` an option not given is left out of the parsed namespace, so the caller
+    can fill it from defaults of its own; the help still shows the field's default.
+    """
     docs = field_docs(cls)
     hints = {f.name: f.type for f in dataclasses.fields(cls)}
     for field in dataclasses.fields(cls):
@@ -67,7 +73,7 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
             "--" + field.name.replace("_", "-"),
             dest=field.name,
             type=convert,
-            default=default,
+            default=argparse.SUPPRESS if unset else default,
             help=f"{docs.get(field.name, '')} (default: {default})",
         )
 

@@ -1,0 +1,170 @@
+"""``ccpp train`` and ``ccpp evaluate``: the learning side of the command line.
+
+Both import torch and SB3 only when they run, so ``ccpp run`` stays light.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from ccpp_env.cli_args import add_dataclass_arguments
+from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.envs.parallel import ACTION_MODES
+from ccpp_env.maps import MAP_NAMES
+
+
+def add_train_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--action-mode``, ``--out``, ``--no-resume`` and one option per ``Recipe`` field."""
+    from baselines.learning import Recipe
+
+    parser.add_argument(
+        "--out", type=Path, required=True, metavar="DIR",
+        help="folder of the run: model.zip, checkpoints/, tensorboard/",
+    )  # fmt: skip
+    parser.add_argument(
+        "--no-resume", action="store_true",
+        help="start afresh even if DIR holds checkpoints of this recipe",
+    )  # fmt: skip
+    parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1)")
+    add_dataclass_arguments(parser, Recipe, unset=True)
+
+
+def train_from_args(args: argparse.Namespace) -> Path:
+    """Train the recipe the options describe; returns the path of ``model.zip``."""
+    from baselines.learning import Recipe, default_recipe, train
+
+    own = {"out", "no_resume", "verbose", "handler", "command"}
+    changes = {k: v for k, v in vars(args).items() if k not in own}
+    mode = changes.pop("action_mode", "move")
+    recipe: Recipe = default_recipe(mode, **changes)
+    print(f"training {recipe.algorithm} ({recipe.action_mode} mode) on map {recipe.map} for "
+          f"{recipe.total_timesteps} agent-steps into {args.out}", flush=True)  # fmt: skip
+    path = train(recipe, args.out, resume=not args.no_resume, verbose=args.verbose)
+    print(f"wrote {path}")
+    return path
+
+
+def add_train(commands: argparse._SubParsersAction) -> None:
+    """``ccpp train``: shared-parameter PPO with the default recipe of an action mode."""
+    parser = commands.add_parser(
+        "train",
+        help="train shared-parameter PPO (MaskablePPO in strategy mode)",
+        description="Train one network for every robot (baselines.learning). Options not "
+        "given take the default recipe of the action mode; a run resumes from its latest "
+        "checkpoint in --out.",
+    )
+    add_train_arguments(parser)
+    parser.set_defaults(handler=lambda args: (train_from_args(args), 0)[1])
+
+
+def _seeds(text: str) -> list[int]:
+    """``0-4`` or ``0,3,7``."""
+    try:
+        if "-" in text:
+            low, high = (int(part) for part in text.split("-", 1))
+            return list(range(low, high + 1))
+        return [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected seeds as FIRST-LAST or a,b,c, got {text!r}"
+        ) from None
+
+
+def add_evaluate(commands: argparse._SubParsersAction) -> None:
+    """``ccpp evaluate``: score policies on D, C, D <= D_req and the reward."""
+    parser = commands.add_parser(
+        "evaluate",
+        help="score scripted agents or trained models on the same maps and seeds",
+        description="Score policies (baselines.evaluation): D, C, the fraction of windows "
+        "with D <= D_req and the fleet's reward per tick, over the windows after --warmup.",
+    )
+    parser.add_argument(
+        "--policy", action="append", required=True, metavar="POLICY",
+        help=f"a strategy ({', '.join(STRATEGIES)}), optionally with a regime as "
+        "STRATEGY/REGIME (e.g. amtds-esc/return, pgs/both), or the path of a model.zip "
+        "(repeatable)",
+    )  # fmt: skip
+    parser.add_argument("--map", action="append", choices=MAP_NAMES, default=None,
+                        help="paper map (repeatable; default: b)")  # fmt: skip
+    parser.add_argument("--seeds", type=_seeds, default=[0], help="e.g. 0-4 (default: 0)")
+    parser.add_argument("--ticks", type=int, default=50_000, help="ticks per episode")
+    parser.add_argument("--warmup", type=int, default=10_000,
+                        help="ticks left out of the means (default: 10000)")  # fmt: skip
+    parser.add_argument("--return-mode", choices=RETURN_MODES, default="charge",
+                        help="Return of scripted agents: charge or dock")  # fmt: skip
+    parser.add_argument("--agents", type=int, default=20, help="robots (default: 20)")
+    parser.add_argument("--store", type=Path, default=None, metavar="PATH",
+                        help="SQLite results store (the sweeps' format); known scores are "
+                        "not played again")  # fmt: skip
+    parser.add_argument("--csv", type=Path, default=None, metavar="PATH",
+                        help="write the summary (means over seeds) as CSV")  # fmt: skip
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.set_defaults(handler=evaluate_command)
+
+
+def _spec_arguments(policy: str) -> dict[str, Any]:
+    if policy.endswith(".zip") or "/" in policy and Path(policy).exists():
+        return {"policy": policy}
+    strategy, _, regime = policy.partition("/")
+    if regime and regime not in REGIMES:
+        raise ValueError(
+            f"policy={policy!r} is not valid; the regime after / must be one of "
+            f"{', '.join(REGIMES)}"
+        )
+    return {"policy": strategy, "regime": regime or "usual"}
+
+
+def evaluate_command(args: argparse.Namespace) -> int:
+    """Score every policy x map x seed; print (and write) the summary."""
+    from baselines.evaluation import EvalSpec, evaluate_all, summarise
+
+    specs = [
+        EvalSpec(**_spec_arguments(policy), map=map_name, seed=seed, ticks=args.ticks,
+                 warmup=args.warmup, return_mode=args.return_mode, n_agents=args.agents)
+        for policy in args.policy for map_name in (args.map or ["b"]) for seed in args.seeds
+    ]  # fmt: skip
+    scores = evaluate_all(specs, args.store, progress=not args.json)
+    rows = summarise(scores)
+    if args.csv is not None:
+        write_csv(rows, args.csv)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(f"{'policy':<22} {'map':>3} {'seeds':>5} {'D':>9} {'C':>7} {'D<=Dreq':>8} "
+          f"{'reward/tick':>12}")  # fmt: skip
+    for row in rows:
+        met = "-" if row["fraction_met"] is None else f"{row['fraction_met']:.3f}"
+        print(f"{row['policy']:<22} {row['map']:>3} {row['seeds']:>5} {row['D_mean']:>9.2f} "
+              f"{row['C_mean']:>7.3f} {met:>8} {row['reward_per_tick']:>12.3f}")  # fmt: skip
+    return 0
+
+
+def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
+    """The summary rows as CSV (one row per policy and map)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()})
+
+
+def train_main(argv: list[str] | None = None) -> int:
+    """``examples/train_ppo.py``: the options of ``ccpp train``."""
+    parser = argparse.ArgumentParser(description="Train shared-parameter PPO on ccpp_env.")
+    add_train_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        train_from_args(args)
+    except ValueError as error:
+        print(f"train_ppo: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+__all__ = ["ACTION_MODES", "add_evaluate", "add_train", "train_main"]

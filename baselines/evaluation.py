@@ -1,0 +1,212 @@
+"""Score any policy on the paper's measures: a scripted agent or a trained model, same seeds.
+
+Every policy plays ``parallel_env`` on the same map and seeds, for the same ticks, under the
+same reward; a score holds D and C (eqs. 7-8, means over the 100-tick windows after the
+warm-up), the fraction of those windows with D <= D_req, and the fleet's reward per tick (the
+sum over robots). Scripted agents play the strategy mode one decision at a time, which
+repeats ``run_trial`` exactly (``tests/test_baselines.py``); so their D and C are the paper
+experiment's. Scores go to the sweeps' SQLite store (table ``evaluations``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import ccpp_env
+from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.envs.parallel import REWARDS
+from ccpp_env.maps import MAP_NAMES
+
+
+@dataclass(frozen=True)
+class EvalSpec:
+    """One scored episode: a policy on a map and seed.
+
+    ``policy`` is a scripted strategy (``ccpp_env.STRATEGIES``, with ``regime`` and
+    ``return_mode``) or the path of a ``model.zip`` written by ``baselines.learning.train``
+    (then ``regime`` and ``return_mode`` are not used).
+    """
+
+    policy: str
+    map: str = "b"
+    seed: int = 0
+    ticks: int = 20_000
+    warmup: int = 0
+    regime: str = "usual"
+    return_mode: str = "charge"
+    n_agents: int = 20
+    reward: str = "paper"
+    energy_weight: float = 0.01
+    requirement_penalty: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.scripted and not Path(self.policy).is_file():
+            raise ValueError(
+                f"policy={self.policy!r} is not valid; give a strategy "
+                f"({', '.join(STRATEGIES)}) or the path of a model.zip"
+            )
+        for name, allowed in (("map", MAP_NAMES), ("regime", REGIMES),
+                              ("return_mode", RETURN_MODES), ("reward", REWARDS)):  # fmt: skip
+            if getattr(self, name) not in allowed:
+                raise ValueError(
+                    f"{name}={getattr(self, name)!r} is not valid; choose one of "
+                    f"{', '.join(allowed)}"
+                )
+        for name, low in (("seed", 0), ("ticks", 1), ("warmup", 0), ("n_agents", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= {low}")
+        if self.warmup >= self.ticks:
+            raise ValueError(
+                f"warmup={self.warmup} is not valid; it must be less than ticks={self.ticks}"
+            )
+
+    @property
+    def scripted(self) -> bool:
+        """Whether the policy is one of the paper's scripted agents."""
+        return self.policy in STRATEGIES
+
+    @property
+    def name(self) -> str:
+        """A short name of the policy: ``amtds-esc/return`` or the model's folder name."""
+        if self.scripted:
+            regime = self.regime + ("-dock" if self.return_mode == "dock" else "")
+            return f"{self.policy}/{regime}"
+        path = Path(self.policy)
+        return path.parent.name if path.name == "model.zip" else path.stem
+
+    def identity(self) -> dict[str, Any]:
+        """What makes two scores the same: the spec, and a learned model's file contents."""
+        data = asdict(self)
+        if not self.scripted:
+            data["policy"] = hashlib.sha256(Path(self.policy).read_bytes()).hexdigest()
+        else:
+            data["policy"] = self.name
+        return data
+
+    @property
+    def key(self) -> str:
+        """SHA-256 of the canonical JSON of ``identity``."""
+        text = json.dumps(self.identity(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
+    reward = {"reward": spec.reward, "energy_weight": spec.energy_weight,
+              "requirement_penalty": spec.requirement_penalty}  # fmt: skip
+    if spec.scripted:
+        from baselines.policies import ScriptedPolicy
+
+        env = ccpp_env.parallel_env(
+            map_name=spec.map, n_agents=spec.n_agents, action_mode="strategy",
+            max_ticks=spec.ticks, max_cycles=2**62, sequential_decisions=True,
+            return_mode=spec.return_mode, **reward,
+        )  # fmt: skip
+        return ScriptedPolicy(spec.policy, spec.regime, spec.return_mode), env
+    from baselines.learning import load_policy
+
+    policy = load_policy(spec.policy)
+    length = (
+        {"max_cycles": spec.ticks}
+        if policy.recipe.action_mode == "move"
+        else {"max_ticks": spec.ticks, "max_cycles": 2**62}
+    )
+    env = policy.make_env(map_name=spec.map, n_agents=spec.n_agents, **length, **reward)
+    return policy, env
+
+
+def evaluate(spec: EvalSpec) -> dict[str, Any]:
+    """Play ``spec`` and return its score (the columns of the store's ``evaluations``)."""
+    start = time.perf_counter()
+    policy, env = _policy_and_env(spec)
+    observations, _ = env.reset(seed=spec.seed)
+    policy.reset(env)
+    windows: list[tuple[float, float]] = []
+    reward_sum, reward_ticks = 0.0, 0
+    while env.agents:
+        before = env.tick
+        observations, rewards, _, _, infos = env.step(policy.act(observations))
+        windows += infos[env.possible_agents[0]]["windows"]
+        if before >= spec.warmup:  # the steps that start after the warm-up, whole
+            reward_sum += sum(rewards.values())
+            reward_ticks += env.tick - before
+    d_all, c_all = (np.array(column, dtype=float) for column in zip(*windows, strict=True))
+    skip = spec.warmup // env.config.window
+    d, c = d_all[skip:], c_all[skip:]
+    d_req = float(env.d_req) if env.d_req else None
+    counters = env.driver.dirt.counters
+    return {
+        "key": spec.key, "policy": spec.name, "kind": "scripted" if spec.scripted else "learned",
+        "map": spec.map, "seed": spec.seed, "ticks": spec.ticks, "warmup": spec.warmup,
+        "n_agents": spec.n_agents, "spec": json.dumps(spec.identity(), sort_keys=True),
+        "code_version": ccpp_env.__version__, "D_mean": float(d.mean()),
+        "C_mean": float(c.mean()), "d_req": d_req,
+        "fraction_met": float(np.mean(d <= d_req)) if d_req else None,
+        "reward_per_tick": reward_sum / max(reward_ticks, 1),
+        "dirt_arrived": int(counters[0]), "dirt_vacuumed": int(counters[1]),
+        "dirt_remaining": int(counters[2]), "seconds": time.perf_counter() - start,
+        "D": d_all, "C": c_all,
+    }  # fmt: skip
+
+
+def evaluate_all(
+    specs: list[EvalSpec], store_path: str | Path | None = None, progress: bool = False
+) -> list[dict[str, Any]]:
+    """Score every spec; with a store, skip those already in it and store each one at once.
+
+    An interrupted call loses no finished score: each is committed as it completes.
+    """
+    from ccpp_env.sweep.store import ResultStore
+
+    store = ResultStore(store_path) if store_path is not None else None
+    scores = []
+    try:
+        done = store.evaluation_keys() if store else set()
+        for spec in specs:
+            if spec.key in done:
+                continue
+            score = evaluate(spec)
+            scores.append(score)
+            if store:
+                store.add_evaluation(score)
+            if progress:
+                print(f"  {spec.name:<22} map {spec.map} seed {spec.seed}: D {score['D_mean']:.1f}"
+                      f" C {score['C_mean']:.2f} reward/tick {score['reward_per_tick']:.3f}"
+                      f" ({score['seconds']:.1f} s)", flush=True)  # fmt: skip
+            done.add(spec.key)
+        if store:
+            keys = {spec.key for spec in specs}
+            return [row for row in store.evaluations() if row["key"] in keys]
+    finally:
+        if store:
+            store.close()
+    return scores
+
+
+def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per (policy, map): means over seeds and their standard errors."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for score in scores:
+        groups.setdefault((score["policy"], score["map"]), []).append(score)
+    rows = []
+    for (policy, map_name), group in sorted(
+        groups.items(), key=lambda item: (item[0][1], item[0][0])
+    ):
+        row: dict[str, Any] = {
+            "policy": policy, "map": map_name, "seeds": len(group), "ticks": group[0]["ticks"],
+            "warmup": group[0]["warmup"],
+        }  # fmt: skip
+        for column in ("D_mean", "C_mean", "fraction_met", "reward_per_tick"):
+            values = np.array([s[column] for s in group if s[column] is not None], dtype=float)
+            row[column] = float(values.mean()) if values.size else None
+            se = values.std(ddof=1) / np.sqrt(values.size) if values.size > 1 else 0.0
+            row[column.replace("_mean", "") + "_se"] = float(se)
+        rows.append(row)
+    return rows

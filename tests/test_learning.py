@@ -1,0 +1,212 @@
+"""The learning side: recipes, training with checkpoints and resume, loading, evaluation."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ccpp_env
+from baselines.evaluation import EvalSpec, evaluate, evaluate_all, summarise
+from baselines.learning import Recipe, default_recipe, load_policy, train
+from ccpp_env.cli import main as ccpp
+from ccpp_env.sweep.store import ResultStore
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("sb3_contrib")
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = dict(map="d", n_agents=3, num_envs=2, episode_steps=40, n_steps=16, batch_size=48,
+            n_epochs=1, hidden=16, layers=1, total_timesteps=192, checkpoint_every=96)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A tiny run of each action mode's default recipe."""
+    root = tmp_path_factory.mktemp("runs")
+    return {mode: train(default_recipe(mode, **TINY), root / mode) for mode in ("move", "strategy")}
+
+
+def test_default_recipes_use_ppo_for_moves_and_maskable_ppo_for_strategies():
+    assert default_recipe("move").algorithm == "ppo"
+    assert default_recipe("strategy").algorithm == "maskable_ppo"
+    assert default_recipe("strategy", gamma=0.9).gamma == 0.9
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"action_mode": "tick"}, "action_mode='tick' is not valid"),
+        ({"num_envs": 0}, "num_envs=0 is not valid"),
+        ({"gamma": 1.5}, "gamma=1.5 is not valid"),
+        ({"map": "z"}, "map='z' is not valid"),
+        ({"action_mode": "strategy", "algorithm": "ppo"}, "algorithm='ppo' is not valid"),
+        ({"batch_size": 10**6}, "batch_size=1000000 is not valid"),
+    ],
+)
+def test_bad_recipes_name_the_parameter(changes, message):
+    with pytest.raises(ValueError, match=message):
+        Recipe(**changes)
+
+
+@pytest.mark.parametrize("mode", ["move", "strategy"])
+def test_a_trained_model_loads_back_and_acts_through_parallel_env(trained, mode):
+    path = trained[mode]
+    assert path.name == "model.zip"
+    assert sorted(p.name for p in (path.parent / "checkpoints").glob("model_*_steps.zip")) == [
+        "model_192_steps.zip", "model_96_steps.zip"
+    ]  # fmt: skip
+    assert any((path.parent / "tensorboard").rglob("events.out.tfevents.*"))
+    policy = load_policy(path)
+    assert policy.recipe == default_recipe(mode, **TINY)
+    env = policy.make_env(max_cycles=30)
+    observations, _ = env.reset(seed=3)
+    policy.reset(env)
+    while env.agents:
+        actions = policy.act(observations)
+        again = policy.act(observations)
+        assert actions == again  # deterministic
+        if mode == "strategy":  # MaskablePPO picks only legal choices
+            assert all(observations[a]["action_mask"][actions[a]] for a in env.agents)
+        observations, *_ = env.step(actions)
+    # the loaded network is the trained one: same predictions as the saved model's policy
+    obs = np.stack([observations[a]["observation"] for a in env.possible_agents])
+    loaded = load_policy(path).model.predict(obs, deterministic=True)[0]
+    np.testing.assert_array_equal(loaded, policy.model.predict(obs, deterministic=True)[0])
+
+
+def test_a_policy_refuses_an_env_with_other_observations(trained):
+    policy = load_policy(trained["move"])
+    env = ccpp_env.parallel_env(map_name="d", n_agents=3, obs_radius=5)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="obs_radius=3"):
+        policy.reset(env)
+
+
+def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_path):
+    recipe = default_recipe("move", **TINY)
+    train(recipe, tmp_path)
+    path = train(Recipe(**{**recipe.as_dict(), "total_timesteps": 384}), tmp_path)
+    model = load_policy(path).model
+    assert model.num_timesteps == 384
+    steps = sorted(
+        int(p.name.split("_")[1]) for p in (tmp_path / "checkpoints").glob("model_*_steps.zip")
+    )
+    assert steps == [96, 192, 288, 384]
+    with pytest.raises(ValueError, match="differs in gamma"):
+        train(Recipe(**{**recipe.as_dict(), "gamma": 0.5}), tmp_path)
+
+
+def test_an_interrupted_run_saves_a_checkpoint_and_resumes_from_it(tmp_path, monkeypatch):
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    calls = {"n": 0}
+    original = CheckpointCallback._on_step
+
+    def interrupt_in_the_second_rollout(self):
+        calls["n"] += 1
+        if calls["n"] == 21:  # 16 steps per rollout
+            raise KeyboardInterrupt
+        return original(self)
+
+    monkeypatch.setattr(CheckpointCallback, "_on_step", interrupt_in_the_second_rollout)
+    recipe = default_recipe("move", **{**TINY, "checkpoint_every": 10**6})
+    with pytest.raises(KeyboardInterrupt):
+        train(recipe, tmp_path)
+    saved = list((tmp_path / "checkpoints").glob("model_*_steps.zip"))
+    assert [p.name for p in saved] == ["model_96_steps.zip"]  # the first rollout's update
+    assert not (tmp_path / "model.zip").exists()
+    monkeypatch.setattr(CheckpointCallback, "_on_step", original)
+    model = load_policy(train(recipe, tmp_path)).model
+    assert model.num_timesteps == 192
+
+
+def test_scripted_scores_are_the_paper_experiment_on_the_same_seed():
+    score = evaluate(EvalSpec("amtds-esc", map="d", regime="return", seed=4, ticks=2000))
+    trial = ccpp_env.run_trial("d", "amtds-esc", "return", 2000, seed=4)
+    np.testing.assert_array_equal(score["D"], trial.D)
+    assert score["D_mean"] == pytest.approx(trial.D_mean)
+    assert score["C_mean"] == pytest.approx(trial.C_mean)
+    assert score["fraction_met"] == pytest.approx(np.mean(trial.D <= trial.d_req))
+    assert score["dirt_vacuumed"] == trial.dirt_vacuumed
+
+
+def test_the_reward_per_tick_adds_up_the_env_rewards():
+    # reward="dirt": the fleet's reward is the dirt it vacuumed, tick by tick.
+    spec = EvalSpec("pgs", map="d", seed=1, ticks=1500, reward="dirt")
+    score = evaluate(spec)
+    assert score["reward_per_tick"] * 1500 == pytest.approx(score["dirt_vacuumed"])
+    # with the energy price: minus 0.01 x the fleet's energy, which is sum(C) x window
+    score = evaluate(EvalSpec("pgs", map="d", seed=1, ticks=1500, reward="dirt_energy"))
+    energy = score["C"].sum() * 100
+    assert score["reward_per_tick"] * 1500 == pytest.approx(score["dirt_vacuumed"] - 0.01 * energy)
+
+
+def test_warmup_leaves_the_first_windows_out():
+    full = evaluate(EvalSpec("r", map="d", seed=2, ticks=1000))
+    later = evaluate(EvalSpec("r", map="d", seed=2, ticks=1000, warmup=400))
+    assert later["D_mean"] == pytest.approx(full["D"][4:].mean())
+
+
+def test_learned_policies_are_scored_and_stored_once(trained, tmp_path, monkeypatch):
+    store = tmp_path / "results.sqlite"
+    specs = [EvalSpec(str(trained[m]), map="d", n_agents=3, seed=s, ticks=300)
+             for m in ("move", "strategy") for s in (0, 1)]  # fmt: skip
+    specs.append(EvalSpec("r", map="d", n_agents=3, seed=0, ticks=300))
+    scores = evaluate_all(specs, store)
+    assert len(scores) == 5
+    for score in scores:
+        assert 0.0 <= score["fraction_met"] <= 1.0 and score["D_mean"] >= 0.0
+        assert np.isfinite(score["reward_per_tick"])
+    import baselines.evaluation as evaluation
+
+    monkeypatch.setattr(evaluation, "evaluate", lambda spec: pytest.fail("scored twice"))
+    assert len(evaluate_all(specs, store)) == 5  # all known: nothing is played again
+    with ResultStore(store) as results:
+        assert results.count() == 0 and len(list(results.evaluations())) == 5
+    rows = summarise(scores)
+    assert {(r["policy"], r["seeds"]) for r in rows} == {
+        ("move", 2),
+        ("strategy", 2),
+        ("r/usual", 1),
+    }
+
+
+def test_ccpp_evaluate_prints_and_writes_a_summary(tmp_path, capsys):
+    out = tmp_path / "summary.csv"
+    code = ccpp(["evaluate", "--policy", "r", "--policy", "amtds-esc/return", "--map", "d",
+                 "--seeds", "0-1", "--ticks", "600", "--warmup", "200", "--csv", str(out),
+                 "--store", str(tmp_path / "s.sqlite")])  # fmt: skip
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "amtds-esc/return" in printed and "r/usual" in printed
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("policy,map,seeds,ticks,warmup,D_mean")
+    assert len(lines) == 3
+    assert ccpp(["evaluate", "--policy", "pgs/sometimes", "--map", "d"]) == 2
+    assert "the regime after / must be one of" in capsys.readouterr().err
+    assert ccpp(["evaluate", "--policy", "best", "--map", "d"]) == 2
+    assert "policy='best' is not valid" in capsys.readouterr().err
+
+
+def test_ccpp_train_and_the_example_write_model_zip(tmp_path):
+    options = ["--map", "d", "--n-agents", "3", "--num-envs", "2", "--episode-steps", "40",
+               "--n-steps", "16", "--batch-size", "48", "--hidden", "16", "--layers", "1",
+               "--total-timesteps", "96", "--checkpoint-every", "96"]  # fmt: skip
+    assert ccpp(["train", "--action-mode", "strategy", "--out", str(tmp_path / "a"), *options]) == 0
+    recipe = json.loads((tmp_path / "a" / "recipe.json").read_text())
+    assert recipe["algorithm"] == "maskable_ppo" and recipe["n_agents"] == 3
+    done = subprocess.run(
+        [sys.executable, "examples/train_ppo.py", "--action-mode", "move", "--out",
+         str(tmp_path / "b"), *options],
+        cwd=ROOT, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert load_policy(tmp_path / "b" / "model.zip").recipe.action_mode == "move"
+    assert (
+        ccpp(["train", "--action-mode", "move", "--gamma", "2", "--out", str(tmp_path / "c")]) == 2
+    )
