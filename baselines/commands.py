@@ -98,6 +98,10 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--return-mode", choices=RETURN_MODES, default="charge",
                         help="Return of scripted agents: charge or dock")  # fmt: skip
     parser.add_argument("--agents", type=int, default=20, help="robots (default: 20)")
+    parser.add_argument(
+        "--sample", action="store_true",
+        help="learned policies sample their actions (default: the most likely one)",
+    )  # fmt: skip
     parser.add_argument("--store", type=Path, default=None, metavar="PATH",
                         help="SQLite results store (the sweeps' format); known scores are "
                         "not played again")  # fmt: skip
@@ -123,9 +127,14 @@ def evaluate_command(args: argparse.Namespace) -> int:
     """Score every policy x map x seed; print (and write) the summary."""
     from baselines.evaluation import EvalSpec, evaluate_all, summarise
 
+    if any(_spec_arguments(policy)["policy"] not in STRATEGIES for policy in args.policy):
+        import torch
+
+        torch.set_num_threads(1)  # one batch of robots per step: threads cost more than they give
     specs = [
         EvalSpec(**_spec_arguments(policy), map=map_name, seed=seed, ticks=args.ticks,
-                 warmup=args.warmup, return_mode=args.return_mode, n_agents=args.agents)
+                 warmup=args.warmup, return_mode=args.return_mode, n_agents=args.agents,
+                 sample=args.sample and _spec_arguments(policy)["policy"] not in STRATEGIES)
         for policy in args.policy for map_name in (args.map or ["b"]) for seed in args.seeds
     ]  # fmt: skip
     scores = evaluate_all(specs, args.store, progress=not args.json)

@@ -31,7 +31,8 @@ class EvalSpec:
 
     ``policy`` is a scripted strategy (``ccpp_env.STRATEGIES``, with ``regime`` and
     ``return_mode``) or the path of a ``model.zip`` written by ``baselines.learning.train``
-    (then ``regime`` and ``return_mode`` are not used).
+    (then ``regime`` and ``return_mode`` are not used); ``sample`` draws a learned policy's
+    actions from its distribution instead of taking the most likely one.
     """
 
     policy: str
@@ -45,6 +46,7 @@ class EvalSpec:
     reward: str = "paper"
     energy_weight: float = 0.01
     requirement_penalty: float = 1.0
+    sample: bool = False
 
     def __post_init__(self) -> None:
         if not self.scripted and not Path(self.policy).is_file():
@@ -80,7 +82,8 @@ class EvalSpec:
             regime = self.regime + ("-dock" if self.return_mode == "dock" else "")
             return f"{self.policy}/{regime}"
         path = Path(self.policy)
-        return path.parent.name if path.name == "model.zip" else path.stem
+        name = path.parent.name if path.name == "model.zip" else path.stem
+        return name + (" (sampled)" if self.sample else "")
 
     def identity(self) -> dict[str, Any]:
         """What makes two scores the same: the spec, and a learned model's file contents."""
@@ -112,7 +115,7 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
         return ScriptedPolicy(spec.policy, spec.regime, spec.return_mode), env
     from baselines.learning import load_policy
 
-    policy = load_policy(spec.policy)
+    policy = load_policy(spec.policy, deterministic=not spec.sample)
     length = (
         {"max_cycles": spec.ticks}
         if policy.recipe.action_mode == "move"

@@ -48,8 +48,9 @@ class Recipe:
     """Robots per env copy."""
     num_envs: int = 4
     """Env copies stepped together (K); a rollout holds n_steps x num_envs x n_agents steps."""
-    episode_steps: int = 5_000
-    """Env steps per episode of a copy (``max_cycles``); episodes end by truncation."""
+    episode_ticks: int = 20_000
+    """Simulated ticks per episode of a copy (truncation). Long enough that leaving the floor
+    to the dirt costs: on map d a clean floor takes about 4,000 idle ticks to exceed D_req."""
     total_timesteps: int = 5_000_000
     """Training budget in agent-steps."""
     learning_rate: float = 3e-4
@@ -86,6 +87,10 @@ class Recipe:
     """Price of one unit of energy in the reward."""
     requirement_penalty: float = 1.0
     """Penalty per unit of max(0, D_t / D_req - 1) in the ``paper`` reward."""
+    team_reward: bool = True
+    """Every robot is paid the fleet's mean reward (the env's ``team_reward``). With its own
+    reward a robot's energy outweighs its share of the requirement penalty: on map d the
+    robots of such a run learned to stand still (C = 0, D = 8-9 D_req over 30,000 ticks)."""
     initial_battery: str = "staggered"
     """``staggered`` (b^i(0) = B_max (n - i) / n: episodes start near the fleet's steady duty
     cycle) or ``full`` (the paper's start: every robot leaves and charges at once)."""
@@ -106,7 +111,7 @@ class Recipe:
                     f"{', '.join(allowed)}"
                 )
         positive = (
-            "n_agents", "num_envs", "episode_steps", "total_timesteps", "n_steps", "batch_size",
+            "n_agents", "num_envs", "episode_ticks", "total_timesteps", "n_steps", "batch_size",
             "n_epochs", "hidden", "layers", "obs_radius", "coarse_size", "checkpoint_every",
         )  # fmt: skip
         for name in positive:
@@ -145,12 +150,17 @@ class Recipe:
 
     def env_kwargs(self) -> dict[str, Any]:
         """Arguments of ``parallel_env`` / ``make_vec_env`` for this recipe's env."""
+        length = (
+            {"max_cycles": self.episode_ticks}
+            if self.action_mode == "move"
+            else {"max_ticks": self.episode_ticks, "max_cycles": 2**62}
+        )
         return {
             "map_name": self.map, "n_agents": self.n_agents, "action_mode": self.action_mode,
-            "max_cycles": self.episode_steps, "obs_radius": self.obs_radius,
+            **length, "obs_radius": self.obs_radius,
             "coarse_size": self.coarse_size, "reward": self.reward,
             "energy_weight": self.energy_weight, "requirement_penalty": self.requirement_penalty,
-            "initial_battery": self.initial_battery,
+            "initial_battery": self.initial_battery, "team_reward": self.team_reward,
         }  # fmt: skip
 
     def as_dict(self) -> dict[str, Any]:
@@ -181,8 +191,7 @@ def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
         )
     base: dict[str, Any] = {"action_mode": action_mode}
     if action_mode == "strategy":
-        base.update(algorithm="maskable_ppo", gamma=0.95, total_timesteps=2_000_000,
-                    episode_steps=1_000)  # fmt: skip
+        base.update(algorithm="maskable_ppo", gamma=0.95, total_timesteps=2_000_000)
     return Recipe(**{**base, **changes})
 
 
@@ -203,6 +212,10 @@ def _latest_checkpoint(out: Path) -> Path | None:
         if match:
             found.append((int(match.group(1)), path))
     return max(found)[1] if found else None
+
+
+def _steps_of(checkpoint: Path) -> int:
+    return int(checkpoint.name.split("_")[1])
 
 
 def _tensorboard_dir(out: Path) -> str | None:
@@ -230,21 +243,53 @@ def make_training_env(recipe: Recipe, normalizer: Path | None = None) -> Any:
     return VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=recipe.gamma)
 
 
-def _learned_steps_callback() -> Any:
+def build_model(
+    recipe: Recipe, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
+) -> Any:
+    """A fresh PPO or MaskablePPO model of ``recipe`` on ``venv`` (networks of the recipe)."""
+    arch = [recipe.hidden] * recipe.layers
+    return _algorithm_class(recipe.algorithm)(
+        "MlpPolicy", venv, learning_rate=recipe.learning_rate, n_steps=recipe.n_steps,
+        batch_size=recipe.batch_size, n_epochs=recipe.n_epochs, gamma=recipe.gamma,
+        gae_lambda=recipe.gae_lambda, clip_range=recipe.clip_range, ent_coef=recipe.ent_coef,
+        vf_coef=recipe.vf_coef, policy_kwargs={"net_arch": {"pi": arch, "vf": arch}},
+        tensorboard_log=tensorboard_log, seed=recipe.seed, device="cpu", verbose=verbose,
+    )  # fmt: skip
+
+
+def _progress_callback() -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
-    class LearnedSteps(BaseCallback):
-        """Remembers the agent-steps the network has learned from (at each rollout start)."""
+    class Progress(BaseCallback):
+        """The agent-steps the network has learned from, and the training wall time so far.
+
+        ``steps`` is ``num_timesteps`` at the start of the open rollout; the model's
+        ``ccpp_training_seconds`` (saved with it) grows at every rollout's end.
+        """
 
         steps = 0
+
+        def _on_training_start(self) -> None:
+            self.base = getattr(self.model, "ccpp_training_seconds", 0.0)
+            self.start = time.perf_counter()
 
         def _on_rollout_start(self) -> None:
             self.steps = self.model.num_timesteps
 
+        def _on_rollout_end(self) -> None:
+            seconds = self.base + time.perf_counter() - self.start
+            self.model.ccpp_training_seconds = seconds  # type: ignore[attr-defined]
+
         def _on_step(self) -> bool:
             return True
 
-    return LearnedSteps()
+    return Progress()
+
+
+def _save(model: Any, venv: Any, out: Path, steps: int, normalize: bool) -> None:
+    model.save(out / "checkpoints" / f"model_{steps}_steps.zip")
+    if normalize:
+        venv.save(str(out / "checkpoints" / f"model_vecnormalize_{steps}_steps.pkl"))
 
 
 def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int = 0) -> Path:
@@ -278,6 +323,9 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     recipe_file.write_text(json.dumps(recipe.as_dict(), indent=2) + "\n")
     algorithm = _algorithm_class(recipe.algorithm)
     latest = _latest_checkpoint(out) if resume else None
+    path = out / "model.zip"
+    if latest is not None and path.exists() and _steps_of(latest) >= recipe.total_timesteps:
+        return path  # finished before
     normalizer = None
     if latest is not None:
         normalizer = latest.with_name(latest.name.replace("model_", "model_vecnormalize_"))
@@ -287,16 +335,7 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
         model = algorithm.load(latest, env=venv, device="cpu")
         model.set_random_seed(recipe.seed + model.num_timesteps)
     else:
-        arch = [recipe.hidden] * recipe.layers
-        model = algorithm(
-            "MlpPolicy", venv, learning_rate=recipe.learning_rate, n_steps=recipe.n_steps,
-            batch_size=recipe.batch_size, n_epochs=recipe.n_epochs, gamma=recipe.gamma,
-            gae_lambda=recipe.gae_lambda, clip_range=recipe.clip_range,
-            ent_coef=recipe.ent_coef, vf_coef=recipe.vf_coef,
-            policy_kwargs={"net_arch": {"pi": arch, "vf": arch}},
-            tensorboard_log=_tensorboard_dir(out), seed=recipe.seed, device="cpu",
-            verbose=verbose,
-        )  # fmt: skip
+        model = build_model(recipe, venv, tensorboard_log=_tensorboard_dir(out), verbose=verbose)
     model.ccpp_recipe = recipe.as_dict()  # saved with every checkpoint and the model
     checkpoints = CheckpointCallback(
         save_freq=max(recipe.checkpoint_every // venv.num_envs, 1),
@@ -304,27 +343,19 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
         name_prefix="model",
         save_vecnormalize=True,
     )
-    learned = _learned_steps_callback()
-    remaining = recipe.total_timesteps - model.num_timesteps
-    start = time.perf_counter()
+    progress = _progress_callback()
     try:
-        if remaining > 0:
-            model.learn(
-                remaining, callback=[checkpoints, learned], reset_num_timesteps=latest is None,
-                tb_log_name=recipe.algorithm,
-            )  # fmt: skip
+        model.learn(
+            max(recipe.total_timesteps - model.num_timesteps, 0), callback=[checkpoints, progress],
+            reset_num_timesteps=latest is None, tb_log_name=recipe.algorithm,
+        )  # fmt: skip
+        _save(model, venv, out, model.num_timesteps, recipe.normalize_reward)  # resumable
     except KeyboardInterrupt:  # keep every finished update; the open rollout is dropped
-        steps = model.num_timesteps = learned.steps
-        model.save(out / "checkpoints" / f"model_{steps}_steps.zip")
-        if recipe.normalize_reward:
-            venv.save(str(out / "checkpoints" / f"model_vecnormalize_{steps}_steps.pkl"))
+        model.num_timesteps = progress.steps
+        _save(model, venv, out, progress.steps, recipe.normalize_reward)
         raise
     finally:
         venv.close()
-    model.ccpp_training_seconds = getattr(model, "ccpp_training_seconds", 0.0) + (
-        time.perf_counter() - start
-    )
-    path = out / "model.zip"
     model.save(path)
     return path
 
@@ -379,11 +410,16 @@ class LearnedPolicy:
         agents = [a for a in self._agents if a in observations] or list(observations)
         obs = np.stack([observations[a]["observation"] for a in agents])
         masks = np.stack([observations[a]["action_mask"] for a in agents]).astype(bool)
-        if self.masked:
-            actions, _ = self.model.predict(obs, action_masks=masks,
-                                            deterministic=self.deterministic)  # fmt: skip
-        else:
-            actions, _ = self.model.predict(obs, deterministic=self.deterministic)
+        import torch
+
+        policy = self.model.policy
+        with torch.no_grad():  # the policy's own forward pass, without predict's checks
+            tensor = torch.as_tensor(obs, device=policy.device)
+            if self.masked:
+                chosen = policy._predict(tensor, self.deterministic, action_masks=masks)
+            else:
+                chosen = policy._predict(tensor, self.deterministic)
+        actions = chosen.cpu().numpy()
         return {a: int(action) for a, action in zip(agents, actions, strict=True)}
 
 

@@ -159,6 +159,23 @@ def test_wait_rests_without_cleaning_or_energy_and_return_charges_at_the_base():
     assert rewards["robot_0"] == 0.0
 
 
+def test_team_reward_pays_every_robot_the_fleet_mean():
+    kwargs = dict(map_name="d", n_agents=4, max_cycles=300)
+    own, team = ccpp_env.parallel_env(**kwargs), ccpp_env.parallel_env(team_reward=True, **kwargs)
+    own.reset(seed=3)
+    team.reset(seed=3)
+    rng = np.random.default_rng(0)
+    differed = False
+    while own.agents:
+        actions = {a: int(rng.integers(7)) for a in own.agents}
+        _, rewards, *_ = own.step(actions)
+        _, shared, *_ = team.step(actions)
+        mean = np.mean(list(rewards.values()))
+        assert all(value == pytest.approx(mean) for value in shared.values())
+        differed |= len(set(rewards.values())) > 1
+    assert differed  # the robots' own rewards did differ
+
+
 def test_windows_report_d_and_c_in_infos():
     env = ccpp_env.parallel_env(map_name="b", n_agents=2, max_cycles=250)
     env.reset(seed=0)
@@ -183,6 +200,7 @@ def test_windows_report_d_and_c_in_infos():
         ({"b_max": -3}, ValueError, "b_max=-3"),
         ({"colour": "red"}, TypeError, "unknown argument.*colour"),
         ({"map_name": "q"}, ValueError, "map"),
+        ({"team_reward": "yes"}, TypeError, "team_reward='yes'"),
     ],
 )
 def test_bad_arguments_name_themselves(kwargs, error, match):

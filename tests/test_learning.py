@@ -20,7 +20,7 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("sb3_contrib")
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = dict(map="d", n_agents=3, num_envs=2, episode_steps=40, n_steps=16, batch_size=48,
+TINY = dict(map="d", n_agents=3, num_envs=2, episode_ticks=40, n_steps=16, batch_size=48,
             n_epochs=1, hidden=16, layers=1, total_timesteps=192, checkpoint_every=96)  # fmt: skip
 
 
@@ -63,6 +63,7 @@ def test_a_trained_model_loads_back_and_acts_through_parallel_env(trained, mode)
     assert any((path.parent / "tensorboard").rglob("events.out.tfevents.*"))
     policy = load_policy(path)
     assert policy.recipe == default_recipe(mode, **TINY)
+    assert policy.model.num_timesteps == 192 and policy.model.ccpp_training_seconds > 0
     env = policy.make_env(max_cycles=30)
     observations, _ = env.reset(seed=3)
     policy.reset(env)
@@ -97,6 +98,9 @@ def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_pa
         int(p.name.split("_")[1]) for p in (tmp_path / "checkpoints").glob("model_*_steps.zip")
     )
     assert steps == [96, 192, 288, 384]
+    modified = path.stat().st_mtime_ns
+    assert train(Recipe(**{**recipe.as_dict(), "total_timesteps": 384}), tmp_path) == path
+    assert path.stat().st_mtime_ns == modified  # finished: nothing trains or rewrites
     with pytest.raises(ValueError, match="differs in gamma"):
         train(Recipe(**{**recipe.as_dict(), "gamma": 0.5}), tmp_path)
 
@@ -194,7 +198,7 @@ def test_ccpp_evaluate_prints_and_writes_a_summary(tmp_path, capsys):
 
 
 def test_ccpp_train_and_the_example_write_model_zip(tmp_path):
-    options = ["--map", "d", "--n-agents", "3", "--num-envs", "2", "--episode-steps", "40",
+    options = ["--map", "d", "--n-agents", "3", "--num-envs", "2", "--episode-ticks", "40",
                "--n-steps", "16", "--batch-size", "48", "--hidden", "16", "--layers", "1",
                "--total-timesteps", "96", "--checkpoint-every", "96"]  # fmt: skip
     assert ccpp(["train", "--action-mode", "strategy", "--out", str(tmp_path / "a"), *options]) == 0

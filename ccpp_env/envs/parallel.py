@@ -25,7 +25,7 @@ REWARDS = ("paper", "dirt", "dirt_energy")
 ENV_ARGUMENTS = (
     "map_name", "map_str", "map_options", "legend", "n_agents", "action_mode", "max_cycles",
     "render_mode", "flat_observation", "reward", "energy_weight", "requirement_penalty",
-    "obs_radius", "coarse_size", "sequential_decisions", "max_ticks",
+    "obs_radius", "coarse_size", "sequential_decisions", "max_ticks", "team_reward",
 )  # fmt: skip
 
 
@@ -90,6 +90,9 @@ class CCPPEnv(ParallelEnv):
     max(0, D_t / D_req - 1), the dirt robot i vacuumed, its energy at a price, and a penalty
     shared by all robots while the total dirt D_t exceeds D_req: least energy subject to
     D <= D_req. ``"dirt"``: L_t(i). ``"dirt_energy"``: L_t(i) - ``energy_weight`` E_t(i).
+    With ``team_reward=True`` every robot receives the mean of these over the fleet: a robot's
+    own energy and dirt then weigh 1/n, as they do in the fleet's objective, and a policy
+    trained on it is not paid for leaving the shared requirement to the others.
 
     ## Starting State
 
@@ -123,6 +126,7 @@ class CCPPEnv(ParallelEnv):
     | ``render_mode`` | None | ``"human"`` (prints the ANSI frame), ``"rgb_array"``, ``"ansi"`` |
     | ``flat_observation`` | False | observations without the action mask |
     | ``reward`` | ``"paper"`` | see Rewards; ``energy_weight`` 0.01, ``requirement_penalty`` 1.0 |
+    | ``team_reward`` | False | every robot receives the fleet's mean reward |
     | ``obs_radius``, ``coarse_size`` | 5, 8 | local window radius, coarse map size |
     | any ``ModelConfig`` field | paper | e.g. ``b_max``, ``b_cons``, ``k_charge``, ``d_req`` |
 
@@ -318,6 +322,8 @@ class CCPPEnv(ParallelEnv):
             reward -= s["energy_weight"] * gains[:, 1]
         if s["reward"] == "paper":
             reward -= s["requirement_penalty"] * gains[:, 2]
+        if s["team_reward"]:
+            reward[:] = reward.mean()
         return reward
 
     def _observations(self) -> dict[str, Any]:
@@ -392,7 +398,7 @@ def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
         "action_mode": "move", "max_cycles": 10_000, "render_mode": None,
         "flat_observation": False, "reward": "paper", "energy_weight": 0.01,
         "requirement_penalty": 1.0, "obs_radius": 5, "coarse_size": 8,
-        "sequential_decisions": False, "max_ticks": None,
+        "sequential_decisions": False, "max_ticks": None, "team_reward": False,
     }  # fmt: skip
     fields = {f.name for f in dataclasses.fields(ModelConfig)}
     unknown = sorted(set(kwargs) - set(ENV_ARGUMENTS) - fields)
@@ -431,7 +437,7 @@ def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
             raise ValueError(f"max_ticks={value!r} is not valid; it must be an integer >= 1")
         if settings["action_mode"] == "move":
             raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
-    for name in ("flat_observation", "sequential_decisions"):
+    for name in ("flat_observation", "sequential_decisions", "team_reward"):
         if not isinstance(settings[name], bool):
             raise TypeError(f"{name}={settings[name]!r} is not valid; use True or False")
     return settings
