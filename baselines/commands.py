@@ -99,8 +99,8 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
                         help="Return of scripted agents: charge or dock")  # fmt: skip
     parser.add_argument("--agents", type=int, default=20, help="robots (default: 20)")
     parser.add_argument(
-        "--sample", action="store_true",
-        help="learned policies sample their actions (default: the most likely one)",
+        "--deterministic", action="store_true",
+        help="learned policies take their most likely action (default: they sample)",
     )  # fmt: skip
     parser.add_argument("--store", type=Path, default=None, metavar="PATH",
                         help="SQLite results store (the sweeps' format); known scores are "
@@ -134,7 +134,7 @@ def evaluate_command(args: argparse.Namespace) -> int:
     specs = [
         EvalSpec(**_spec_arguments(policy), map=map_name, seed=seed, ticks=args.ticks,
                  warmup=args.warmup, return_mode=args.return_mode, n_agents=args.agents,
-                 sample=args.sample and _spec_arguments(policy)["policy"] not in STRATEGIES)
+                 deterministic=args.deterministic)
         for policy in args.policy for map_name in (args.map or ["b"]) for seed in args.seeds
     ]  # fmt: skip
     scores = evaluate_all(specs, args.store, progress=not args.json)

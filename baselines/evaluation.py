@@ -31,8 +31,9 @@ class EvalSpec:
 
     ``policy`` is a scripted strategy (``ccpp_env.STRATEGIES``, with ``regime`` and
     ``return_mode``) or the path of a ``model.zip`` written by ``baselines.learning.train``
-    (then ``regime`` and ``return_mode`` are not used); ``sample`` draws a learned policy's
-    actions from its distribution instead of taking the most likely one.
+    (then ``regime`` and ``return_mode`` are not used). A learned policy samples its actions,
+    as it did in training (torch seeded with ``seed``); ``deterministic`` takes the most
+    likely action instead, which sends every robot that sees alike the same way.
     """
 
     policy: str
@@ -46,7 +47,7 @@ class EvalSpec:
     reward: str = "paper"
     energy_weight: float = 0.01
     requirement_penalty: float = 1.0
-    sample: bool = False
+    deterministic: bool = False
 
     def __post_init__(self) -> None:
         if not self.scripted and not Path(self.policy).is_file():
@@ -83,7 +84,7 @@ class EvalSpec:
             return f"{self.policy}/{regime}"
         path = Path(self.policy)
         name = path.parent.name if path.name == "model.zip" else path.stem
-        return name + (" (sampled)" if self.sample else "")
+        return name + (" (deterministic)" if self.deterministic else "")
 
     def identity(self) -> dict[str, Any]:
         """What makes two scores the same: the spec, and a learned model's file contents."""
@@ -113,9 +114,12 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
             return_mode=spec.return_mode, **reward,
         )  # fmt: skip
         return ScriptedPolicy(spec.policy, spec.regime, spec.return_mode), env
+    import torch
+
     from baselines.learning import load_policy
 
-    policy = load_policy(spec.policy, deterministic=not spec.sample)
+    torch.manual_seed(spec.seed)  # the draws of a sampling policy
+    policy = load_policy(spec.policy, deterministic=spec.deterministic)
     length = (
         {"max_cycles": spec.ticks}
         if policy.recipe.action_mode == "move"

@@ -48,9 +48,11 @@ class Recipe:
     """Robots per env copy."""
     num_envs: int = 4
     """Env copies stepped together (K); a rollout holds n_steps x num_envs x n_agents steps."""
-    episode_ticks: int = 20_000
-    """Simulated ticks per episode of a copy (truncation). Long enough that leaving the floor
-    to the dirt costs: on map d a clean floor takes about 4,000 idle ticks to exceed D_req."""
+    episode_ticks: int = 5_000
+    """Simulated ticks per episode of a copy (truncation). Episodes start clean: on map d
+    (sum P = 0.046 per tick) an untended floor exceeds D_req = 110 after about 2,400 ticks, so
+    shorter episodes teach robots to rest, and much longer ones spend most samples in floors
+    too dirty to save, where only the energy price still differs between actions."""
     total_timesteps: int = 5_000_000
     """Training budget in agent-steps."""
     learning_rate: float = 3e-4
@@ -67,7 +69,7 @@ class Recipe:
     """GAE lambda."""
     clip_range: float = 0.2
     """PPO clipping."""
-    ent_coef: float = 0.01
+    ent_coef: float = 0.05
     """Entropy bonus."""
     vf_coef: float = 0.5
     """Value loss weight."""
@@ -75,7 +77,7 @@ class Recipe:
     """Units per hidden layer of the policy and value networks."""
     layers: int = 2
     """Hidden layers."""
-    normalize_reward: bool = True
+    normalize_reward: bool = False
     """Scale rewards by a running estimate of the return's spread (SB3's VecNormalize)."""
     obs_radius: int = 3
     """Radius of the robot's local observation window."""
@@ -180,10 +182,10 @@ class Recipe:
 def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
     """The documented default recipe of ``action_mode``, with ``changes``.
 
-    ``move``: PPO, 4 copies x 20 robots, rollouts of 64 steps (5,120 agent-steps), minibatches
-    of 1,024, 4 epochs, gamma 0.99, 5 M agent-steps. ``strategy``: MaskablePPO with the same
-    networks; a step plays to the next decision (several ticks), so gamma is 0.95 and the
-    budget 2 M agent-steps.
+    ``move``: PPO, 4 copies x 20 robots, episodes of 5,000 ticks, rollouts of 64 steps (5,120
+    agent-steps), minibatches of 1,024, 4 epochs, gamma 0.99, entropy 0.05, the team reward,
+    5 M agent-steps. ``strategy``: MaskablePPO, otherwise the same, 3 M agent-steps.
+    ``docs/learning.md`` gives the measurements behind each choice.
     """
     if action_mode not in ACTION_MODES:
         raise ValueError(
@@ -191,7 +193,7 @@ def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
         )
     base: dict[str, Any] = {"action_mode": action_mode}
     if action_mode == "strategy":
-        base.update(algorithm="maskable_ppo", gamma=0.95, total_timesteps=2_000_000)
+        base.update(algorithm="maskable_ppo", total_timesteps=3_000_000)
     return Recipe(**{**base, **changes})
 
 
@@ -365,10 +367,12 @@ class LearnedPolicy:
 
     Args:
         model: an SB3 PPO or sb3-contrib MaskablePPO model trained by ``train``.
-        deterministic: take the most likely action (default) instead of sampling.
+        deterministic: take the most likely action instead of sampling (the default samples,
+            as in training: a shared deterministic policy sends every robot that sees alike
+            the same way).
     """
 
-    def __init__(self, model: Any, deterministic: bool = True) -> None:
+    def __init__(self, model: Any, deterministic: bool = False) -> None:
         if not hasattr(model, "ccpp_recipe"):
             raise ValueError("the model carries no ccpp recipe: train it with baselines.learning")
         self.model = model
@@ -423,7 +427,7 @@ class LearnedPolicy:
         return {a: int(action) for a, action in zip(agents, actions, strict=True)}
 
 
-def load_policy(path: str | Path, deterministic: bool = True) -> LearnedPolicy:
+def load_policy(path: str | Path, deterministic: bool = False) -> LearnedPolicy:
     """The policy in ``path`` (a ``model.zip`` written by ``train``), ready for ``parallel_env``.
 
     Example: ``policy = load_policy("runs/ppo/model.zip"); env = policy.make_env();

@@ -61,7 +61,7 @@ def test_a_trained_model_loads_back_and_acts_through_parallel_env(trained, mode)
         "model_192_steps.zip", "model_96_steps.zip"
     ]  # fmt: skip
     assert any((path.parent / "tensorboard").rglob("events.out.tfevents.*"))
-    policy = load_policy(path)
+    policy = load_policy(path, deterministic=True)
     assert policy.recipe == default_recipe(mode, **TINY)
     assert policy.model.num_timesteps == 192 and policy.model.ccpp_training_seconds > 0
     env = policy.make_env(max_cycles=30)
@@ -76,7 +76,7 @@ def test_a_trained_model_loads_back_and_acts_through_parallel_env(trained, mode)
         observations, *_ = env.step(actions)
     # the loaded network is the trained one: same predictions as the saved model's policy
     obs = np.stack([observations[a]["observation"] for a in env.possible_agents])
-    loaded = load_policy(path).model.predict(obs, deterministic=True)[0]
+    loaded = load_policy(path).model.predict(obs, deterministic=True)[0]  # a fresh load
     np.testing.assert_array_equal(loaded, policy.model.predict(obs, deterministic=True)[0])
 
 
@@ -154,6 +154,13 @@ def test_warmup_leaves_the_first_windows_out():
     full = evaluate(EvalSpec("r", map="d", seed=2, ticks=1000))
     later = evaluate(EvalSpec("r", map="d", seed=2, ticks=1000, warmup=400))
     assert later["D_mean"] == pytest.approx(full["D"][4:].mean())
+
+
+def test_a_sampling_policy_scores_the_same_twice_on_one_seed(trained):
+    spec = EvalSpec(str(trained["strategy"]), map="d", n_agents=3, seed=5, ticks=300)
+    first, again = evaluate(spec), evaluate(spec)
+    np.testing.assert_array_equal(first["D"], again["D"])
+    assert first["reward_per_tick"] == again["reward_per_tick"]
 
 
 def test_learned_policies_are_scored_and_stored_once(trained, tmp_path, monkeypatch):
