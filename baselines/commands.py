@@ -20,7 +20,7 @@ from ccpp_env.maps import MAP_NAMES
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     """``--action-mode``, ``--out``, ``--no-resume`` and one option per ``Recipe`` field."""
-    from baselines.learning import Recipe
+    from baselines.recipes import Recipe
 
     parser.add_argument(
         "--out", type=Path, required=True, metavar="DIR",
@@ -36,7 +36,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
 
 def train_from_args(args: argparse.Namespace) -> Path:
     """Train the recipe the options describe; returns the path of ``model.zip``."""
-    from baselines.learning import Recipe, default_recipe, train
+    from baselines.learning import train
+    from baselines.recipes import Recipe, default_recipe
 
     own = {"out", "no_resume", "verbose", "handler", "command"}
     changes = {k: v for k, v in vars(args).items() if k not in own}
@@ -98,9 +99,14 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--return-mode", choices=RETURN_MODES, default="charge",
                         help="Return of scripted agents: charge or dock")  # fmt: skip
     parser.add_argument("--agents", type=int, default=20, help="robots (default: 20)")
-    parser.add_argument(
-        "--deterministic", action="store_true",
-        help="learned policies take their most likely action (default: they sample)",
+    acting = parser.add_mutually_exclusive_group()
+    acting.add_argument(
+        "--deterministic", dest="deterministic", action="store_const", const=True,
+        help="learned policies take their most likely action",
+    )  # fmt: skip
+    acting.add_argument(
+        "--sample", dest="deterministic", action="store_const", const=False,
+        help="learned policies sample (default: as the model's recipe says)",
     )  # fmt: skip
     parser.add_argument("--store", type=Path, default=None, metavar="PATH",
                         help="SQLite results store (the sweeps' format); known scores are "

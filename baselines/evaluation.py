@@ -31,9 +31,9 @@ class EvalSpec:
 
     ``policy`` is a scripted strategy (``ccpp_env.STRATEGIES``, with ``regime`` and
     ``return_mode``) or the path of a ``model.zip`` written by ``baselines.learning.train``
-    (then ``regime`` and ``return_mode`` are not used). A learned policy samples its actions,
-    as it did in training (torch seeded with ``seed``); ``deterministic`` takes the most
-    likely action instead, which sends every robot that sees alike the same way.
+    (then ``regime`` and ``return_mode`` are not used). A learned policy acts as its recipe
+    says (``sample_actions``; sampled draws come from torch seeded with ``seed``);
+    ``deterministic`` True takes the most likely action, False samples.
     """
 
     policy: str
@@ -47,7 +47,7 @@ class EvalSpec:
     reward: str = "paper"
     energy_weight: float = 0.01
     requirement_penalty: float = 1.0
-    deterministic: bool = False
+    deterministic: bool | None = None
 
     def __post_init__(self) -> None:
         if not self.scripted and not Path(self.policy).is_file():
@@ -84,7 +84,8 @@ class EvalSpec:
             return f"{self.policy}/{regime}"
         path = Path(self.policy)
         name = path.parent.name if path.name == "model.zip" else path.stem
-        return name + (" (deterministic)" if self.deterministic else "")
+        suffix = {None: "", True: " (deterministic)", False: " (sampled)"}[self.deterministic]
+        return name + suffix
 
     def identity(self) -> dict[str, Any]:
         """What makes two scores the same: the spec, and a learned model's file contents."""

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.commands import add_evaluate, add_train
+from baselines.learning import MissingExtraError
 from ccpp_env.cli_args import FALSE_WORDS, TRUE_WORDS, field_docs
 from ccpp_env.config import CHOICES, ModelConfig
 from ccpp_env.maps import MAP_NAMES
@@ -280,7 +281,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `ccpp run | head`: the reader has gone; silence the flush
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
-    except (ValueError, TypeError) as error:  # the package's errors name the bad parameter
+    except (ValueError, TypeError, MissingExtraError) as error:  # they say what is wrong
         print(f"ccpp: error: {error}", file=sys.stderr)
         return 2
 

@@ -32,8 +32,11 @@ def trained(tmp_path_factory):
 
 
 def test_default_recipes_use_ppo_for_moves_and_maskable_ppo_for_strategies():
-    assert default_recipe("move").algorithm == "ppo"
-    assert default_recipe("strategy").algorithm == "maskable_ppo"
+    move, strategy = default_recipe("move"), default_recipe("strategy")
+    assert (move.algorithm, move.team_reward, move.sample_actions) == ("ppo", False, False)
+    assert (strategy.algorithm, strategy.team_reward, strategy.sample_actions) == (
+        "maskable_ppo", True, True
+    )  # fmt: skip
     assert default_recipe("strategy", gamma=0.9).gamma == 0.9
 
 
@@ -78,6 +81,12 @@ def test_a_trained_model_loads_back_and_acts_through_parallel_env(trained, mode)
     obs = np.stack([observations[a]["observation"] for a in env.possible_agents])
     loaded = load_policy(path).model.predict(obs, deterministic=True)[0]  # a fresh load
     np.testing.assert_array_equal(loaded, policy.model.predict(obs, deterministic=True)[0])
+
+
+def test_a_policy_acts_as_its_recipe_says_unless_told(trained):
+    assert load_policy(trained["move"]).deterministic is True
+    assert load_policy(trained["strategy"]).deterministic is False
+    assert load_policy(trained["strategy"], deterministic=True).deterministic is True
 
 
 def test_a_policy_refuses_an_env_with_other_observations(trained):

@@ -1,0 +1,192 @@
+"""What a training run is: ``Recipe``, and the default recipe of each action mode.
+
+``Recipe`` is a whole run (env, algorithm, budget) as one frozen config, validated on
+construction; ``default_recipe(action_mode)`` gives the documented default of each mode:
+SB3's PPO for ``move``, sb3-contrib's MaskablePPO for ``strategy`` (most robots may only NOOP
+at most steps, and the mask says so). ``docs/learning.md`` has the measurements behind them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from ccpp_env.envs.parallel import ACTION_MODES, REWARDS
+from ccpp_env.maps import MAP_NAMES
+
+#: The algorithm of each action mode's default recipe.
+ALGORITHMS = ("ppo", "maskable_ppo")
+#: Recipe fields a resumed run may change (train longer, checkpoint more often).
+RESUMABLE = ("total_timesteps", "checkpoint_every")
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """A shared-parameter PPO run. Agent-steps count one robot's step (slots x env steps)."""
+
+    action_mode: str = "move"
+    """``move`` (one action per robot and tick) or ``strategy`` (the paper's decisions)."""
+    algorithm: str = "ppo"
+    """``ppo`` (SB3) or ``maskable_ppo`` (sb3-contrib, uses the action masks)."""
+    map: str = "b"
+    """Paper map the robots train on."""
+    n_agents: int = 20
+    """Robots per env copy."""
+    num_envs: int = 4
+    """Env copies stepped together (K); a rollout holds n_steps x num_envs x n_agents steps."""
+    episode_ticks: int = 5_000
+    """Simulated ticks per episode of a copy (truncation). Episodes start clean: on map d
+    (sum P = 0.046 per tick) an untended floor exceeds D_req = 110 after about 2,400 ticks, so
+    shorter episodes teach robots to rest, and much longer ones spend most samples in floors
+    too dirty to save, where only the energy price still differs between actions."""
+    total_timesteps: int = 5_000_000
+    """Training budget in agent-steps."""
+    learning_rate: float = 3e-4
+    """Adam step size."""
+    n_steps: int = 64
+    """Env steps per slot in each rollout."""
+    batch_size: int = 1_024
+    """Minibatch size in agent-steps."""
+    n_epochs: int = 4
+    """Passes over each rollout."""
+    gamma: float = 0.99
+    """Discount per env step."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    clip_range: float = 0.2
+    """PPO clipping."""
+    ent_coef: float = 0.05
+    """Entropy bonus."""
+    vf_coef: float = 0.5
+    """Value loss weight."""
+    hidden: int = 128
+    """Units per hidden layer of the policy and value networks."""
+    layers: int = 2
+    """Hidden layers."""
+    normalize_reward: bool = False
+    """Scale rewards by a running estimate of the return's spread (SB3's VecNormalize)."""
+    obs_radius: int = 3
+    """Radius of the robot's local observation window."""
+    coarse_size: int = 4
+    """Side of the coarse map of the whole floor in the observation."""
+    reward: str = "paper"
+    """Reward of the env: ``paper``, ``dirt`` or ``dirt_energy``."""
+    energy_weight: float = 0.01
+    """Price of one unit of energy in the reward."""
+    requirement_penalty: float = 1.0
+    """Penalty per unit of max(0, D_t / D_req - 1) in the ``paper`` reward."""
+    team_reward: bool = True
+    """Every robot is paid the fleet's mean reward (the env's ``team_reward``). With its own
+    reward a robot's energy outweighs its share of the requirement penalty: on map d the
+    robots of such a run learned to stand still (C = 0, D = 8-9 D_req over 30,000 ticks)."""
+    sample_actions: bool = False
+    """Whether the trained policy samples its actions when it acts (``load_policy``'s
+    default): sampled strategy choices spread the robots over strategies, sampled moves
+    jitter."""
+    initial_battery: str = "staggered"
+    """``staggered`` (b^i(0) = B_max (n - i) / n: episodes start near the fleet's steady duty
+    cycle) or ``full`` (the paper's start: every robot leaves and charges at once)."""
+    checkpoint_every: int = 500_000
+    """Agent-steps between checkpoints."""
+    seed: int = 0
+    """Seed of the networks, the sampling and the env copies."""
+
+    def __post_init__(self) -> None:
+        choices = {
+            "action_mode": ACTION_MODES, "algorithm": ALGORITHMS, "map": MAP_NAMES,
+            "reward": REWARDS, "initial_battery": ("staggered", "full"),
+        }  # fmt: skip
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(
+                    f"{name}={getattr(self, name)!r} is not valid; choose one of "
+                    f"{', '.join(allowed)}"
+                )
+        positive = (
+            "n_agents", "num_envs", "episode_ticks", "total_timesteps", "n_steps", "batch_size",
+            "n_epochs", "hidden", "layers", "obs_radius", "coarse_size", "checkpoint_every",
+        )  # fmt: skip
+        for name in positive:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= 1")
+        for name, low, high in (
+            ("learning_rate", 0.0, None), ("gamma", 0.0, 1.0), ("gae_lambda", 0.0, 1.0),
+            ("clip_range", 0.0, None), ("ent_coef", None, None), ("vf_coef", 0.0, None),
+            ("energy_weight", None, None), ("requirement_penalty", None, None),
+        ):  # fmt: skip
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{name}={value!r} is not valid; it must be a number")
+            if (low is not None and not value > low) or (high is not None and value > high):
+                bounds = f"> {low}" + (f" and <= {high}" if high is not None else "")
+                raise ValueError(f"{name}={value!r} is not valid; it must be {bounds}")
+        for name in ("energy_weight", "requirement_penalty", "ent_coef"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}={getattr(self, name)!r} is not valid; it must be >= 0")
+        if self.action_mode == "strategy" and self.algorithm == "ppo":
+            raise ValueError(
+                "algorithm='ppo' is not valid with action_mode='strategy': most robots may only "
+                "NOOP at most steps, which only maskable_ppo knows; use algorithm='maskable_ppo'"
+            )
+        if self.batch_size > self.rollout_size:
+            raise ValueError(
+                f"batch_size={self.batch_size} is not valid; it must be at most the rollout "
+                f"size n_steps x num_envs x n_agents = {self.rollout_size}"
+            )
+
+    @property
+    def rollout_size(self) -> int:
+        """Agent-steps per rollout."""
+        return self.n_steps * self.num_envs * self.n_agents
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """Arguments of ``parallel_env`` / ``make_vec_env`` for this recipe's env."""
+        length = (
+            {"max_cycles": self.episode_ticks}
+            if self.action_mode == "move"
+            else {"max_ticks": self.episode_ticks, "max_cycles": 2**62}
+        )
+        return {
+            "map_name": self.map, "n_agents": self.n_agents, "action_mode": self.action_mode,
+            **length, "obs_radius": self.obs_radius,
+            "coarse_size": self.coarse_size, "reward": self.reward,
+            "energy_weight": self.energy_weight, "requirement_penalty": self.requirement_penalty,
+            "initial_battery": self.initial_battery, "team_reward": self.team_reward,
+        }  # fmt: skip
+
+    def as_dict(self) -> dict[str, Any]:
+        """The recipe as plain values (what ``recipe.json`` and the model hold)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Recipe:
+        """The recipe of ``as_dict``; unknown keys are an error."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ValueError(f"unknown recipe field(s) {', '.join(unknown)}")
+        return cls(**values)
+
+
+def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
+    """The documented default recipe of ``action_mode``, with ``changes``.
+
+    Both: 4 copies x 20 robots, episodes of 5,000 ticks, rollouts of 64 steps (5,120
+    agent-steps), minibatches of 1,024, 4 epochs, gamma 0.99. ``move``: PPO, each robot's own
+    reward scaled by SB3's VecNormalize, entropy 0.01, 5 M agent-steps, the most likely action
+    when acting. ``strategy``: MaskablePPO, the team reward unscaled, entropy 0.05, 3 M
+    agent-steps, sampled choices when acting.
+    ``docs/learning.md`` gives the measurements behind each choice.
+    """
+    if action_mode not in ACTION_MODES:
+        raise ValueError(
+            f"action_mode={action_mode!r} is not valid; choose one of {', '.join(ACTION_MODES)}"
+        )
+    base: dict[str, Any] = {"action_mode": action_mode}
+    if action_mode == "strategy":
+        base.update(algorithm="maskable_ppo", total_timesteps=3_000_000, sample_actions=True)
+    else:
+        base.update(team_reward=False, ent_coef=0.01, normalize_reward=True)
+    return Recipe(**{**base, **changes})
