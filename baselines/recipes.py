@@ -186,7 +186,8 @@ def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
         )
     base: dict[str, Any] = {"action_mode": action_mode}
     if action_mode == "strategy":
-        base.update(algorithm="maskable_ppo", total_timesteps=3_000_000, sample_actions=True)
+        base.update(algorithm="maskable_ppo", total_timesteps=3_000_000, sample_actions=True,
+                    ent_coef=0.1)  # fmt: skip
     else:
         base.update(team_reward=False, ent_coef=0.01, normalize_reward=True)
     return Recipe(**{**base, **changes})

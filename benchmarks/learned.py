@@ -1,7 +1,8 @@
 """Train the default recipes and score them beside the paper's agents: ``results/learned.csv``.
 
 For each map (b and d) and action mode, ``baselines.learning.train`` runs the mode's default
-recipe into ``RUNS/<mode>_<map>`` (resuming what an earlier run left); then every policy
+recipe into ``RUNS/<mode>_<map>`` (resuming what an earlier run left) and copies the model to
+``--models`` (committed: ``benchmarks/results/models/<mode>_<map>.zip``); then every policy
 plays the same seeds for the same ticks (``baselines.evaluation``): the trained models and
 R, PGS and AMTDS/ESC with the usual and the Return behaviour. Scores go to a SQLite store
 (``--store``; a rerun plays only what is missing), the summary to ``--out``, with each
@@ -10,6 +11,7 @@ model's budget (agent-steps) and training wall time.
 
 from __future__ import annotations
 
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +45,8 @@ class Args:
     """SQLite store of the scores."""
     out: str = "benchmarks/results/learned.csv"
     """The summary."""
+    models: str = "benchmarks/results/models"
+    """Where the trained models are copied and scored from."""
 
 
 def main() -> None:
@@ -56,9 +60,12 @@ def main() -> None:
     for map_name in maps:
         for mode in modes:
             start = time.perf_counter()
-            models[mode, map_name] = train(
+            trained = train(
                 default_recipe(mode, map=map_name), Path(args.runs) / f"{mode}_{map_name}"
             )
+            models[mode, map_name] = Path(args.models) / f"{mode}_{map_name}.zip"
+            models[mode, map_name].parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(trained, models[mode, map_name])
             print(f"trained {mode} on map {map_name} ({time.perf_counter() - start:.0f} s)")
     specs = []
     labels = {}

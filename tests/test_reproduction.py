@@ -44,3 +44,37 @@ def test_a_cell_reruns_to_the_committed_numbers(map_name, strategy, regime, retu
     ]
     assert np.mean([r.D_mean for r in runs]) == pytest.approx(float(cell["D_mean"]), abs=1e-3)
     assert np.mean([r.C_mean for r in runs]) == pytest.approx(float(cell["C_mean"]), abs=1e-3)
+
+
+def read_learned() -> list[dict[str, str]]:
+    with (RESULTS / "learned.csv").open(encoding="utf-8") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_the_learned_table_sets_ppo_beside_the_paper_agents_on_maps_b_and_d():
+    rows = read_learned()
+    policies = {"r/usual", "pgs/usual", "amtds-esc/usual", "amtds-esc/return", "ppo-move",
+                "maskable-ppo-strategy"}  # fmt: skip
+    assert {(r["policy"], r["map"]) for r in rows} == {(p, m) for p in policies for m in "bd"}
+    for map_name in "bd":
+        reward = {r["policy"]: float(r["reward_per_tick"]) for r in rows if r["map"] == map_name}
+        assert reward["maskable-ppo-strategy"] > reward["r/usual"]  # the bar
+    assert all(r["train_seconds"] for r in rows if "ppo" in r["policy"])
+
+
+def test_the_learned_strategy_policy_reruns_to_its_committed_scores():
+    pytest.importorskip("sb3_contrib")
+    from baselines.evaluation import EvalSpec, evaluate
+
+    row = next(r for r in read_learned()
+               if (r["policy"], r["map"]) == ("maskable-ppo-strategy", "d"))  # fmt: skip
+    model = RESULTS / "models" / "strategy_d.zip"
+    scores = [
+        evaluate(EvalSpec(str(model), map="d", seed=seed, ticks=int(row["ticks"]),
+                          warmup=int(row["warmup"])))
+        for seed in range(int(row["seeds"]))
+    ]  # fmt: skip
+    assert np.mean([s["D_mean"] for s in scores]) == pytest.approx(float(row["D_mean"]), abs=1e-3)
+    assert np.mean([s["reward_per_tick"] for s in scores]) == pytest.approx(
+        float(row["reward_per_tick"]), abs=1e-3
+    )
