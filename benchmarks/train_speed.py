@@ -60,9 +60,12 @@ def supersuit_env(copies: int, **kwargs):  # noqa: ANN001, ANN201
 
 def training_rate(mode: str, args: Args) -> tuple[float, float]:
     """(agent-steps/s of the default recipe's training, seconds), after one warm-up rollout."""
-    from baselines.learning import build_model, default_recipe, make_training_env
+    from baselines.learning import build_model, make_training_env
+    from baselines.recipes import Recipe, default_recipe
 
-    recipe = default_recipe(mode, map=args.map, n_agents=args.agents)
+    rollout = Recipe.n_steps * args.copies * args.agents
+    recipe = default_recipe(mode, map=args.map, n_agents=args.agents, num_envs=args.copies,
+                            batch_size=min(Recipe.batch_size, rollout))  # fmt: skip
     venv = make_training_env(recipe)
     model = build_model(recipe, venv)
     model.learn(total_timesteps=recipe.rollout_size)  # compile, warm up

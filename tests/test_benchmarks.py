@@ -207,4 +207,6 @@ def test_train_speed_benchmark_runs():
         cwd=root, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    assert "ccpp_env.vector" in done.stdout and "PPO training:" in done.stdout
+    out = done.stdout
+    assert out.count("ccpp_env.vector") == 2 and out.count("ratio") == 2  # both modes
+    assert "default move recipe" in out and "default strategy recipe" in out
