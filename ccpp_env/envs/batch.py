@@ -27,7 +27,7 @@ from ccpp_env.envs.moves import play_moves_and_observe
 from ccpp_env.envs.observations import CoarseMap, ObsParams
 from ccpp_env.envs.strategy import observe_fleet
 from ccpp_env.planning.fleet import Fleet, PlanParams
-from ccpp_env.planning.neighbourhood import ClassRows
+from ccpp_env.planning.neighbourhood import ClassRows, build_class_rows
 from ccpp_env.simulation import advance
 
 
@@ -68,17 +68,31 @@ class StrategyCopy(NamedTuple):
     masks: np.ndarray
 
 
+class Shared(NamedTuple):
+    """What every copy of a batch shares (one map, one config)."""
+
+    graph: Graph
+    rows: ClassRows
+    params: PlanParams
+    battery: Battery
+    obs_params: ObsParams
+    d_req: float
+    one_at_a_time: bool
+
+
 @kernel
 def play_moves_batch(
-    graph: Graph,
-    battery: Battery,
-    obs_params: ObsParams,
-    d_req: float,
+    shared: Sequence[Shared],
     copies: Sequence[MoveCopy],
     actions: np.ndarray,
     gains: np.ndarray,
 ) -> None:
-    """``play_moves_and_observe`` on every copy k: ``actions[k]`` (n,), ``gains[k]`` (n, 3)."""
+    """``play_moves_and_observe`` on every copy k: ``actions[k]`` (n,), ``gains[k]`` (n, 3).
+
+    ``shared`` is a typed list holding one ``Shared``: numba types a list by a tag, a
+    namedtuple of arrays by walking it in Python at every call.
+    """
+    graph, _, _, battery, obs_params, d_req, _ = shared[0]
     for k in range(len(copies)):
         c = copies[k]
         play_moves_and_observe(
@@ -90,13 +104,7 @@ def play_moves_batch(
 
 @kernel
 def advance_batch(
-    graph: Graph,
-    rows: ClassRows,
-    params: PlanParams,
-    battery: Battery,
-    obs_params: ObsParams,
-    d_req: float,
-    one_at_a_time: bool,
+    shared: Sequence[Shared],
     copies: Sequence[StrategyCopy],
     actions: np.ndarray,
     max_ticks: np.ndarray,
@@ -104,6 +112,7 @@ def advance_batch(
     played: np.ndarray,
 ) -> None:
     """``StrategyDriver.step`` on every copy k, each playing at most ``max_ticks[k]`` ticks."""
+    graph, rows, params, battery, obs_params, d_req, one_at_a_time = shared[0]
     for k in range(len(copies)):
         c = copies[k]
         planners = c.fleet.planners
@@ -161,7 +170,13 @@ class DriverBatch:
         if not self.moves:
             self._copy_of = _strategy_copy
         self._copies = List([self._copy_of(d, o) for d, o in zip(drivers, observers, strict=True)])
-        self._obs_params = observers[0].params
+        strategic = first if isinstance(first, StrategyDriver) else None
+        rows = strategic.rows if strategic else build_class_rows(first.graph)
+        params = strategic.params if strategic else first.config.plan_params(None)
+        self._shared = List([Shared(
+            first.graph, rows, params, first.battery, observers[0].params,
+            float(first.d_req or 0.0), bool(strategic and strategic.one_at_a_time),
+        )])  # fmt: skip
         n = first.config.n_agents
         self._gains = np.zeros((len(drivers), n, 3))
         self._played = np.zeros(len(drivers), dtype=np.int64)
@@ -177,20 +192,11 @@ class DriverBatch:
         Returns:
             (gains (K, n, 3), ticks played (K,)), arrays reused by the next call.
         """
-        first = self.drivers[0]
         if self.moves:
-            play_moves_batch(
-                first.graph, first.battery, self._obs_params, first.d_req, self._copies,
-                actions, self._gains,
-            )  # fmt: skip
+            play_moves_batch(self._shared, self._copies, actions, self._gains)
             self._played[:] = 1
         else:
-            assert isinstance(first, StrategyDriver)
-            advance_batch(
-                first.graph, first.rows, first.params, first.battery, self._obs_params,
-                float(first.d_req or 0.0), first.one_at_a_time, self._copies, actions, max_ticks,
-                self._gains, self._played,
-            )  # fmt: skip
+            advance_batch(self._shared, self._copies, actions, max_ticks, self._gains, self._played)
         return self._gains, self._played
 
     def observations(self) -> np.ndarray:
