@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from baselines.recipes import RESUMABLE, Recipe, default_recipe
+from ccpp_env.maps import get_map
 
 
 class MissingExtraError(ImportError):
@@ -100,14 +101,17 @@ def build_model(
     )  # fmt: skip
 
 
-def _progress_callback() -> Any:
+def _progress_callback(n_agents: int, d_req: float | None) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
     class Progress(BaseCallback):
-        """The agent-steps the network has learned from, and the training wall time so far.
+        """Training wall time, the agent-steps learned from, and the paper's measures.
 
         ``steps`` is ``num_timesteps`` at the start of the open rollout; the model's
-        ``ccpp_training_seconds`` (saved with it) grows at every rollout's end.
+        ``ccpp_training_seconds`` (saved with it) grows at every rollout's end. Each
+        rollout's closed 100-tick windows give ``ccpp/D``, ``ccpp/C`` and
+        ``ccpp/D_over_D_req`` in the logs (TensorBoard): the fleet's dirt and energy as
+        training goes, beside SB3's reward curves.
         """
 
         steps = 0
@@ -115,6 +119,7 @@ def _progress_callback() -> Any:
         def _on_training_start(self) -> None:
             self.base = getattr(self.model, "ccpp_training_seconds", 0.0)
             self.start = time.perf_counter()
+            self.windows: list[tuple[float, float]] = []
 
         def _on_rollout_start(self) -> None:
             self.steps = self.model.num_timesteps
@@ -122,8 +127,17 @@ def _progress_callback() -> Any:
         def _on_rollout_end(self) -> None:
             seconds = self.base + time.perf_counter() - self.start
             self.model.ccpp_training_seconds = seconds  # type: ignore[attr-defined]
+            if self.windows:
+                d, c = np.mean(self.windows, axis=0)
+                self.logger.record("ccpp/D", float(d))
+                self.logger.record("ccpp/C", float(c))
+                if d_req:
+                    self.logger.record("ccpp/D_over_D_req", float(d) / d_req)
+                self.windows.clear()
 
         def _on_step(self) -> bool:
+            for info in self.locals.get("infos", [])[::n_agents]:  # robot 0 of each copy
+                self.windows.extend(info.get("windows", ()))
             return True
 
     return Progress()
@@ -186,7 +200,7 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
         name_prefix="model",
         save_vecnormalize=True,
     )
-    progress = _progress_callback()
+    progress = _progress_callback(recipe.n_agents, get_map(recipe.map).d_req)
     try:
         model.learn(
             max(recipe.total_timesteps - model.num_timesteps, 0), callback=[checkpoints, progress],

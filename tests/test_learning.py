@@ -97,6 +97,23 @@ def test_a_policy_refuses_an_env_with_other_observations(trained):
         policy.reset(env)
 
 
+def test_tensorboard_logs_the_papers_measures_during_training(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    # 2 rollouts of 64 steps: each copy closes one 100-tick window
+    recipe = default_recipe("move", **{**TINY, "n_steps": 64, "total_timesteps": 768,
+                                       "episode_ticks": 1000})  # fmt: skip
+    train(recipe, tmp_path)
+    (events,) = (tmp_path / "tensorboard").rglob("events.out.tfevents.*")
+    accumulator = EventAccumulator(str(events))
+    accumulator.Reload()
+    tags = accumulator.Tags()["scalars"]
+    assert {"ccpp/D", "ccpp/C", "ccpp/D_over_D_req"} <= set(tags)
+    (d,) = accumulator.Scalars("ccpp/D")[-1:]
+    (ratio,) = accumulator.Scalars("ccpp/D_over_D_req")[-1:]
+    assert d.value > 0 and ratio.value == pytest.approx(d.value / 110.0, rel=1e-5)
+
+
 def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_path):
     recipe = default_recipe("move", **TINY)
     train(recipe, tmp_path)
