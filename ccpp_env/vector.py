@@ -145,13 +145,19 @@ class CCPPVecEnv(VecEnv):
     ) -> list[Any]:
         """Call the method on the copies behind the slots (once per copy).
 
-        ``action_masks`` is answered per slot, as sb3-contrib's MaskablePPO asks for it.
+        ``action_masks`` is answered per slot, as sb3-contrib's MaskablePPO asks for it. A copy
+        reset this way (``"reset"``) starts its new episode in the batch too.
         """
         if method_name == "action_masks":
             return [self._masks[slot].copy() for slot in self._get_indices(indices)]
         values = {
             k: getattr(self.envs[k], method_name)(*args, **kwargs) for k in self._copies(indices)
         }
+        if method_name == "reset" and self._batch is not None:
+            n = self.n_agents
+            for k in values:
+                self._batch.refresh(k, self.envs[k].observer)
+                self._masks[k * n : (k + 1) * n] = self.envs[k].observer.masks.astype(bool)
         return self._per_slot(indices, values)
 
     def has_attr(self, attr_name: str) -> bool:

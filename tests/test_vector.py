@@ -102,6 +102,21 @@ def test_time_limit_truncation_is_reported_the_sb3_way():
     assert venv.env_method("state", indices=[0])[0].shape == venv.envs[0].state_space.shape
 
 
+def test_a_copy_reset_through_env_method_goes_on_in_the_batch():
+    venv = make_vec_env(2, **SMALL)
+    venv.seed(0)
+    venv.reset()
+    for _ in range(10):
+        venv.step(np.zeros(8, dtype=int))
+    venv.env_method("reset", seed=3, indices=[4])  # copy 1
+    alone = ccpp_env.parallel_env(**SMALL)
+    expected, _ = alone.reset(seed=3)
+    obs, *_ = venv.step(np.zeros(8, dtype=int))
+    expected, *_ = alone.step(dict.fromkeys(alone.agents, 0))
+    assert venv.get_attr("tick") == [11] * 4 + [1] * 4
+    np.testing.assert_array_equal(obs[4], expected["robot_0"]["observation"])
+
+
 def test_masks_follow_each_slot():
     venv = make_vec_env(2, action_mode="strategy", **SMALL)
     venv.seed(0)
