@@ -131,7 +131,11 @@ class ResultStore:
 
     def rows(self) -> Iterator[dict[str, Any]]:
         """Every stored trial as a dict, with ``D`` and ``C`` as numpy arrays."""
-        cursor = self._db.execute("SELECT * FROM trials ORDER BY map, strategy, regime, seed")
+        return self._select("SELECT * FROM trials ORDER BY map, strategy, regime, seed")
+
+    def _select(self, query: str) -> Iterator[dict[str, Any]]:
+        """The rows of ``query`` as dicts, the ``D`` and ``C`` blobs as numpy arrays."""
+        cursor = self._db.execute(query)
         names = [column[0] for column in cursor.description]
         for values in cursor:
             row = dict(zip(names, values, strict=True))
@@ -159,10 +163,4 @@ class ResultStore:
 
     def evaluations(self) -> Iterator[dict[str, Any]]:
         """Every stored score as a dict, with ``D`` and ``C`` as numpy arrays."""
-        cursor = self._db.execute("SELECT * FROM evaluations ORDER BY map, policy, seed")
-        names = [column[0] for column in cursor.description]
-        for values in cursor:
-            row = dict(zip(names, values, strict=True))
-            row["D"] = np.frombuffer(row["D"], dtype="<f8")
-            row["C"] = np.frombuffer(row["C"], dtype="<f8")
-            yield row
+        return self._select("SELECT * FROM evaluations ORDER BY map, policy, seed")
