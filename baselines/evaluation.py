@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 import ccpp_env
+from baselines.recipes import episode_length
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.parallel import REWARDS
 from ccpp_env.maps import MAP_NAMES
@@ -111,7 +112,7 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
 
         env = ccpp_env.parallel_env(
             map_name=spec.map, n_agents=spec.n_agents, action_mode="strategy",
-            max_ticks=spec.ticks, max_cycles=2**62, sequential_decisions=True,
+            **episode_length("strategy", spec.ticks), sequential_decisions=True,
             return_mode=spec.return_mode, **reward,
         )  # fmt: skip
         return ScriptedPolicy(spec.policy, spec.regime, spec.return_mode), env
@@ -121,11 +122,7 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
 
     torch.manual_seed(spec.seed)  # the draws of a sampling policy
     policy = load_policy(spec.policy, deterministic=spec.deterministic)
-    length = (
-        {"max_cycles": spec.ticks}
-        if policy.recipe.action_mode == "move"
-        else {"max_ticks": spec.ticks, "max_cycles": 2**62}
-    )
+    length = episode_length(policy.recipe.action_mode, spec.ticks)
     env = policy.make_env(map_name=spec.map, n_agents=spec.n_agents, **length, **reward)
     return policy, env
 

@@ -49,17 +49,23 @@ def _algorithm_class(name: str) -> Any:
     return PPO
 
 
-def _latest_checkpoint(out: Path) -> Path | None:
+def _checkpoint(out: Path, steps: int) -> tuple[Path, Path]:
+    """The model and the VecNormalize file of the checkpoint at ``steps`` agent-steps.
+
+    The names are those of SB3's ``CheckpointCallback(name_prefix="model")``.
+    """
+    folder = out / "checkpoints"
+    return folder / f"model_{steps}_steps.zip", folder / f"model_vecnormalize_{steps}_steps.pkl"
+
+
+def _latest_checkpoint(out: Path) -> int | None:
+    """The agent-steps of the newest checkpoint in ``out``, if any."""
     found = []
     for path in (out / "checkpoints").glob("model_*_steps.zip"):
         match = re.fullmatch(r"model_(\d+)_steps\.zip", path.name)
         if match:
-            found.append((int(match.group(1)), path))
-    return max(found)[1] if found else None
-
-
-def _steps_of(checkpoint: Path) -> int:
-    return int(checkpoint.name.split("_")[1])
+            found.append(int(match.group(1)))
+    return max(found) if found else None
 
 
 def _tensorboard_dir(out: Path) -> str | None:
@@ -144,9 +150,10 @@ def _progress_callback(n_agents: int, d_req: float | None) -> Any:
 
 
 def _save(model: Any, venv: Any, out: Path, steps: int, normalize: bool) -> None:
-    model.save(out / "checkpoints" / f"model_{steps}_steps.zip")
+    model_file, normalizer_file = _checkpoint(out, steps)
+    model.save(model_file)
     if normalize:
-        venv.save(str(out / "checkpoints" / f"model_vecnormalize_{steps}_steps.pkl"))
+        venv.save(str(normalizer_file))
 
 
 def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int = 0) -> Path:
@@ -181,15 +188,12 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     algorithm = _algorithm_class(recipe.algorithm)
     latest = _latest_checkpoint(out) if resume else None
     path = out / "model.zip"
-    if latest is not None and path.exists() and _steps_of(latest) >= recipe.total_timesteps:
+    if latest is not None and path.exists() and latest >= recipe.total_timesteps:
         return path  # finished before
-    normalizer = None
-    if latest is not None:
-        normalizer = latest.with_name(latest.name.replace("model_", "model_vecnormalize_"))
-        normalizer = normalizer.with_suffix(".pkl")
+    model_file, normalizer = _checkpoint(out, latest) if latest is not None else (None, None)
     venv = make_training_env(recipe, normalizer)
-    if latest is not None:
-        model = algorithm.load(latest, env=venv, device="cpu")
+    if model_file is not None:
+        model = algorithm.load(model_file, env=venv, device="cpu")
         model.set_random_seed(recipe.seed + model.num_timesteps)
     else:
         model = build_model(recipe, venv, tensorboard_log=_tensorboard_dir(out), verbose=verbose)

@@ -143,11 +143,7 @@ class Recipe:
 
     def env_kwargs(self) -> dict[str, Any]:
         """Arguments of ``parallel_env`` / ``make_vec_env`` for this recipe's env."""
-        length = (
-            {"max_cycles": self.episode_ticks}
-            if self.action_mode == "move"
-            else {"max_ticks": self.episode_ticks, "max_cycles": 2**62}
-        )
+        length = episode_length(self.action_mode, self.episode_ticks)
         return {
             "map_name": self.map, "n_agents": self.n_agents, "action_mode": self.action_mode,
             **length, "obs_radius": self.obs_radius,
@@ -168,6 +164,17 @@ class Recipe:
         if unknown:
             raise ValueError(f"unknown recipe field(s) {', '.join(unknown)}")
         return cls(**values)
+
+
+def episode_length(action_mode: str, ticks: int) -> dict[str, int]:
+    """``parallel_env`` arguments for episodes of ``ticks`` ticks in ``action_mode``.
+
+    A move step is a tick (``max_cycles``); a strategy step plays to the next decision, so
+    the episode is cut by ``max_ticks``.
+    """
+    if action_mode == "move":
+        return {"max_cycles": ticks}
+    return {"max_ticks": ticks, "max_cycles": 2**62}
 
 
 def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
