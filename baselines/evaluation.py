@@ -131,13 +131,13 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
     """Play ``spec`` and return its score (the columns of the store's ``evaluations``)."""
     start = time.perf_counter()
     policy, env = _policy_and_env(spec)
-    observations, _ = env.reset(seed=spec.seed)
+    observations, infos = env.reset(seed=spec.seed)
     policy.reset(env)
     windows: list[tuple[float, float]] = []
     reward_sum, reward_ticks = 0.0, 0
     while env.agents:
         before = env.tick
-        observations, rewards, _, _, infos = env.step(policy.act(observations))
+        observations, rewards, _, _, infos = env.step(policy.act(observations, infos))
         windows += infos[env.possible_agents[0]]["windows"]
         if before >= spec.warmup:  # the steps that start after the warm-up, whole
             reward_sum += sum(rewards.values())
@@ -146,7 +146,7 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
     skip = spec.warmup // env.config.window
     d, c = d_all[skip:], c_all[skip:]
     d_req = float(env.d_req) if env.d_req else None
-    counters = env.driver.dirt.counters
+    counters = env.episode.dirt.counters
     return {
         "key": spec.key, "policy": spec.name, "kind": "scripted" if spec.scripted else "learned",
         "map": spec.map, "seed": spec.seed, "ticks": spec.ticks, "warmup": spec.warmup,

@@ -269,8 +269,13 @@ class LearnedPolicy:
             )
         self._agents = list(env.possible_agents)
 
-    def act(self, observations: dict[str, Any]) -> dict[str, int]:
-        """One action per robot from ``parallel_env``'s observations (with action masks)."""
+    def act(
+        self, observations: dict[str, Any], infos: dict[str, Any] | None = None
+    ) -> dict[str, int]:
+        """One action per robot from ``parallel_env``'s observations (with action masks).
+
+        ``infos`` is accepted for the policies' common signature and not used.
+        """
         agents = [a for a in self._agents if a in observations] or list(observations)
         obs = np.stack([observations[a]["observation"] for a in agents])
         masks = np.stack([observations[a]["action_mask"] for a in agents]).astype(bool)

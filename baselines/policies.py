@@ -18,19 +18,11 @@ import numpy as np
 
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs import CCPPEnv
-from ccpp_env.envs.strategy import Choice
-from ccpp_env.planning.controller import choose_target, wants_to_save
-from ccpp_env.planning.fleet import (
-    AMTDS,
-    AMTDS_ESC,
-    PATROL,
-    STAT_CHARGES,
-    STAT_FORCED_HOME,
-    STAT_RETURNS,
-    STAT_TRIPS,
-)
+from ccpp_env.planning.codes import CHOICE_OF_STRATEGY, Choice, Controller, Stat, Trip
+from ccpp_env.planning.decisions import choose_target, wants_to_save
 from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.paths import can_reach
+from ccpp_env.simulation import Episode, Static
 
 
 class ScriptedPolicy:
@@ -72,114 +64,119 @@ class ScriptedPolicy:
         """Start a new episode of ``env`` (call after ``env.reset``)."""
         n = env.config.n_agents
         self._env = env
-        self.rng = env.driver.rng if self.seed is None else np.random.default_rng(self.seed)
+        self.rng = env.rng if self.seed is None else np.random.default_rng(self.seed)
         self.q = np.zeros((n, 4))
         self.updated_trip = np.full(n, -1)  # the trip whose reward Q already has
         self.returned = np.zeros(n, dtype=bool)  # the running charge ended a Return
         self.docking = np.zeros(n, dtype=bool)
         self.dock_left = np.zeros(n, dtype=np.int64)  # ticks of the docking period left
 
-    def act(self, observations: dict[str, Any]) -> dict[str, int]:
-        """Choices of every robot (NOOP for those the env does not ask)."""
+    def act(self, observations: dict[str, Any], infos: dict[str, Any]) -> dict[str, int]:
+        """Choices of every robot: NOOP, unless ``infos[agent]["deciding"]``.
+
+        ``infos`` are the env's last infos: ``deciding``, ``checkpoint`` (a Return check)
+        and ``charged`` (the decision follows a full charge) say what each robot is asked.
+        """
         env = self._env
         assert env is not None, "call reset(env) first"
-        planners = env.driver.fleet.planners
         actions = {}
         for i, agent in enumerate(env.possible_agents):
             if agent not in observations:
                 continue
             actions[agent] = int(Choice.NOOP)
-            if planners[i].awaiting:
-                checkpoint = planners[i].checkpoint
-                actions[agent] = int(self._checkpoint(i) if checkpoint else self._decide(i))
+            info = infos[agent]
+            if info["deciding"]:
+                decision = self._checkpoint(i) if info["checkpoint"] else self._decide(i, info)
+                actions[agent] = int(decision)
         return actions
 
     @property
-    def _driver(self) -> Any:
+    def _episode(self) -> Episode:
         assert self._env is not None, "call reset(env) first"
-        return self._env.driver
+        return self._env.episode
+
+    @property
+    def _static(self) -> Static:
+        assert self._env is not None, "call reset(env) first"
+        return self._env.static.sim
 
     def _save(self, i: int, target: int) -> bool:
-        d = self._driver
-        return bool(wants_to_save(i, d.tick, target, d.graph, d.world, d.fleet, d.params, self.rng))
+        e, s = self._episode, self._static
+        tick = int(e.world.clock[0])
+        return bool(wants_to_save(i, tick, target, s.graph, e.world, e.fleet, s.params, self.rng))
 
     def _checkpoint(self, i: int) -> Choice:
         """The Return check (Sec. 4.3.1); the env asks only when b < k_return B_max."""
-        if self.use_return and self._save(i, int(self._driver.fleet.planners[i].target)):
+        if self.use_return and self._save(i, int(self._episode.fleet.planners[i].target)):
             self.returned[i] = True
             return Choice.RETURN
         return Choice.NOOP
 
     def _learn(self, i: int) -> None:
         """On arrival at a strategy's target: the reward of eq. (14), the update of eq. (15)."""
-        d = self._driver
-        planner, stats = d.fleet.planners[i], d.fleet.stats[i]
-        trip = int(stats[STAT_TRIPS] + stats[STAT_FORCED_HOME] + stats[STAT_RETURNS])
+        fleet, params = self._episode.fleet, self._static.params
+        planner, stats = fleet.planners[i], fleet.stats[i]
+        trip = int(stats[Stat.TRIPS] + stats[Stat.FORCED_HOME] + stats[Stat.RETURNS])
         if (
-            self.controller >= AMTDS
-            and planner.trip_kind == PATROL
+            self.controller >= Controller.AMTDS
+            and planner.trip_kind == Trip.PATROL
             and planner.trip_strategy >= 0
             and self.updated_trip[i] != trip
         ):
             u = trip_reward(
                 float(planner.trip_dirt), float(planner.trip_energy), int(planner.trip_len),
-                self.controller == AMTDS_ESC,
+                self.controller == Controller.AMTDS_ESC,
             )  # fmt: skip
             if not math.isnan(u):
-                update_q(self.q[i], int(planner.trip_strategy), u, d.params.q_alpha)
+                update_q(self.q[i], int(planner.trip_strategy), u, params.q_alpha)
         self.updated_trip[i] = trip
 
     def _strategy(self, i: int) -> int:
-        if self.controller >= AMTDS:
-            return int(select_strategy(self.q[i], self._driver.params.epsilon, self.rng))
+        if self.controller >= Controller.AMTDS:
+            return int(select_strategy(self.q[i], self._static.params.epsilon, self.rng))
         return self.controller
 
-    def _decide(self, i: int) -> Choice:
+    def _decide(self, i: int, info: dict[str, Any]) -> Choice:
         """A decision, in the scripted agent's order of draws (``plan_fleet``)."""
-        d = self._driver
+        env, graph = self._env, self._static.graph
+        assert env is not None
         self._learn(i)
-        agent, planner = d.world.agents[i], d.fleet.planners[i]
-        charged = (
-            agent.position == d.graph.base
-            and agent.battery >= d.config.b_max
-            and planner.moved_since_charge == 0
-            and d.fleet.stats[i, STAT_CHARGES] > 0
-        )
+        agent, config = self._episode.world.agents[i], env.config
+        charged = info["charged"]
         if charged and self.returned[i] and self.dock:  # a Return's charge: dock T_check
-            self.docking[i], self.dock_left[i] = True, d.config.t_check
+            self.docking[i], self.dock_left[i] = True, config.t_check
         self.returned[i] = False
         if self.docking[i] and self.dock_left[i] > 0:
-            self.dock_left[i] -= d.config.t_wait
+            self.dock_left[i] -= config.t_wait
             return Choice.WAIT
         check = self.docking[i] or (charged and self.use_wait)
         strategy = self._strategy(i)
         if not check:
-            return Choice(strategy + 1)
+            return Choice(strategy + CHOICE_OF_STRATEGY)
         target = self._preview(i, strategy)  # U_f (eq. 11) needs the next target first
-        base = d.graph.base
-        reachable = can_reach(d.graph, agent.battery, d.config.b_cons, agent.position, target)
+        reachable = can_reach(graph, agent.battery, config.b_cons, agent.position, target)
         if reachable and target != agent.position and self._save(i, target):
             if self.docking[i]:
-                self.dock_left[i] = d.config.t_check - d.config.t_wait
+                self.dock_left[i] = config.t_check - config.t_wait
             return Choice.WAIT
         self.docking[i] = False
-        d.preset_target(i, target if reachable else base)
-        return Choice(strategy + 1)
+        env.preset_target(i, target if reachable else graph.base)
+        return Choice(strategy + CHOICE_OF_STRATEGY)
 
     def _preview(self, i: int, strategy: int) -> int:
-        d = self._driver
+        e, s = self._episode, self._static
         return int(
             choose_target(
                 strategy,
                 i,
-                d.tick,
-                d.graph,
-                d.rows,
-                d.world.agents,
-                d.world.t_visit,
-                d.order,
-                d.fleet.planners[i],
-                d.params,
+                int(e.world.clock[0]),
+                s.graph,
+                s.rows,
+                e.world.agents,
+                e.world.t_visit,
+                e.order,
+                e.fleet.planners[i],
+                s.params,
                 self.rng,
             )  # fmt: skip
         )

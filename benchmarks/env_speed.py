@@ -1,9 +1,11 @@
-"""Agent-steps per second through the PettingZoo ParallelEnv, against a do-nothing env.
+"""Agent-steps per second through the PettingZoo ParallelEnv, against two do-nothing envs.
 
-The do-nothing env has the same agents, spaces and dictionaries but no simulation: what any
-ParallelEnv of this shape costs in Python. Both run the same loop, in the same process, one
-after the other; the policy takes each agent's first legal action (``argmax`` of its mask).
-Target: the CCPP env in move mode at least half as fast as the do-nothing env.
+The do-nothing env has the same agents, spaces and dictionaries (fresh observation arrays,
+infos of the same keys) but no simulation. The minimal env is the floor of any ParallelEnv
+of this shape: the same spaces, one observation object reused for every step, empty infos.
+All run the same loop, in the same process, one after the other; the policy takes a random
+legal action per robot (the same stream of random numbers for every env). Targets: move mode
+at least 0.15 of the minimal env; strategy mode no slower per tick than before.
 """
 
 from __future__ import annotations
@@ -77,16 +79,45 @@ class DoNothingEnv(ParallelEnv):
         )
 
 
+class MinimalEnv(DoNothingEnv):
+    """The floor: the spaces of ``like``, one observation dict reused, empty infos."""
+
+    metadata = {"name": "minimal_v0"}
+
+    def __init__(self, like: ccpp_env.envs.CCPPEnv) -> None:
+        super().__init__(like)
+        self._fixed = {
+            a: {"observation": o["observation"], "action_mask": self._mask}
+            for a, o in self._obs.items()
+        }
+        self._zeros = dict.fromkeys(self.possible_agents, 0.0)
+        self._false = dict.fromkeys(self.possible_agents, False)
+        self._empty: dict[str, dict] = {a: {} for a in self.possible_agents}
+
+    def _observations(self) -> dict[str, Any]:
+        return self._fixed
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """The same objects every step."""
+        return self._fixed, self._zeros, self._false, self._false, self._empty
+
+
 def agent_steps_per_second(env: ParallelEnv, steps: int, repeats: int) -> tuple[float, int]:
     """Best rate over ``repeats`` runs of ``steps`` steps, and the ticks of the last run."""
     best, ticks = 0.0, 0
+    n = len(env.possible_agents)
     for repeat in range(repeats):
+        scores = np.random.default_rng(repeat).random((steps, n, 7))
         observations, _ = env.reset(seed=repeat)
         start, done = time.perf_counter(), 0
-        for _ in range(steps):
+        for k in range(steps):
             if not env.agents:
                 observations, _ = env.reset(seed=repeat)
-            actions = {a: int(o["action_mask"].argmax()) for a, o in observations.items()}
+            row = scores[k]
+            actions = {
+                a: int((row[i] * o["action_mask"]).argmax())
+                for i, (a, o) in enumerate(observations.items())
+            }
             observations, *_ = env.step(actions)
             done += len(actions)
         best = max(best, done / (time.perf_counter() - start))
@@ -104,9 +135,13 @@ def main() -> None:
         agent_steps_per_second(env, 20, 1)  # compile or load the core
         ours, ticks = agent_steps_per_second(env, args.steps, args.repeats)
         base, _ = agent_steps_per_second(DoNothingEnv(env), args.steps, args.repeats)
+        floor, _ = agent_steps_per_second(MinimalEnv(env), args.steps, args.repeats)
+        per_step = 1e6 * args.agents / ours
         print(
-            f"{mode:<8} ccpp_v0 {ours:>9.0f} agent-steps/s   do-nothing {base:>9.0f}   "
-            f"ratio {ours / base:.2f}   ({ticks} ticks in the last {args.steps} steps)"
+            f"{mode:<8} ccpp_v0 {ours:>9.0f} agent-steps/s ({per_step:.1f} us/step, "
+            f"{ticks / args.steps:.1f} ticks/step, {per_step * args.steps / ticks:.1f} us/tick)"
+            f"   do-nothing {base:>9.0f} (ratio {ours / base:.2f})"
+            f"   minimal {floor:>9.0f} (ratio {ours / floor:.3f})"
         )
 
 

@@ -14,18 +14,24 @@ import numbers
 from dataclasses import dataclass
 from typing import Any
 
-from ccpp_env.planning.fleet import AMTDS, AMTDS_ESC, PlanParams
-from ccpp_env.planning.paths import GPG, SHORTEST
-from ccpp_env.planning.strategies import BNPS, PGS, RS, R
+from ccpp_env.planning.codes import Controller, PathRule
+from ccpp_env.planning.fleet import PlanParams
 
 #: Strategy names of ``run_trial`` and the CLI, and their controller codes.
-STRATEGIES = {"r": R, "pgs": PGS, "rs": RS, "bnps": BNPS, "amtds": AMTDS, "amtds-esc": AMTDS_ESC}
+STRATEGIES = {
+    "r": Controller.R,
+    "pgs": Controller.PGS,
+    "rs": Controller.RS,
+    "bnps": Controller.BNPS,
+    "amtds": Controller.AMTDS,
+    "amtds-esc": Controller.AMTDS_ESC,
+}
 #: Behaviour regimes: no energy saving, Return, Wait, and Return (docking) plus Wait.
 REGIMES = ("usual", "return", "wait", "both")
 RETURN_MODES = ("charge", "dock")
 INITIAL_BATTERIES = ("full", "staggered")
 RS_RULES = ("farthest", "nearest")
-PATH_RULES = {"gpg": GPG, "shortest": SHORTEST}
+PATH_RULES = {"gpg": PathRule.GPG, "shortest": PathRule.SHORTEST}
 REQUIREMENT_SCALES = ("total", "per_node")
 CONTRIBUTION_TICKS = ("moving", "all")
 SAMPLINGS = ("distinct", "replacement")
@@ -194,7 +200,7 @@ class ModelConfig:
         """The planners' scalar parameters, with ``d_req`` the requirement in force."""
         min_visited = self.n_range if self.min_visited is None else self.min_visited
         return PlanParams(
-            controller=STRATEGIES[self.strategy],
+            controller=int(STRATEGIES[self.strategy]),
             n_g=self.n_g,
             n_rep=self.n_rep,
             rs_farthest=self.rs_rule == "farthest",
@@ -206,7 +212,7 @@ class ModelConfig:
             epsilon=float(self.epsilon),
             q_alpha=float(self.q_alpha),
             update_on_forced=self.update_on_forced,
-            path_rule=PATH_RULES[self.path_rule],
+            path_rule=int(PATH_RULES[self.path_rule]),
             use_return=self.regime in ("return", "both"),
             use_wait=self.regime in ("wait", "both"),
             dock=self.regime == "both" or self.return_mode == "dock",
@@ -226,4 +232,5 @@ class ModelConfig:
             b_max=float(self.b_max),
             b_cons=float(self.b_cons),
             el_lag=EL_TIMES[self.el_time],
+            sequential=False,
         )

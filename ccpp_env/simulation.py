@@ -1,6 +1,15 @@
-"""The tick loop (``advance``) and ``Simulation``, a seeded run of the scripted agents."""
+"""The episode type and its one tick loop, ``advance``.
+
+``Static`` holds what one map and one config fix (shared by every copy of a batch),
+``Episode`` everything a reset creates. ``new_episode`` is the one constructor: ``run_trial``
+(through ``Simulation``), the env and the vector env all build their episodes with it, and
+every tick of every controller (the scripted agents, external choices, external moves) is
+played by ``advance``.
+"""
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -12,70 +21,71 @@ from ccpp_env.core.metrics import Metrics, accumulate_metrics, close_window, ini
 from ccpp_env.core.visit_order import VisitOrder, init_visit_order
 from ccpp_env.core.world import Battery, World, init_world, step_world
 from ccpp_env.maps import GridMap
+from ccpp_env.planning.codes import Gain
 from ccpp_env.planning.controller import plan_fleet, record_tick
-from ccpp_env.planning.fleet import Fleet, PlanParams, init_fleet
+from ccpp_env.planning.fleet import Control, Fleet, PlanParams, init_control, init_fleet
 from ccpp_env.planning.neighbourhood import ClassRows, build_class_rows
 
 
-@kernel
-def advance(
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    dirt: DirtState,
-    order: VisitOrder,
-    fleet: Fleet,
-    params: PlanParams,
-    battery: Battery,
-    metrics: Metrics,
-    rng: np.random.Generator,
-    choices: np.ndarray,
-    presets: np.ndarray,
-    planned: np.ndarray,
-    kinds: np.ndarray,
-    nodes: np.ndarray,
-    tick_open: np.ndarray,
-    gains: np.ndarray,
-    d_req: float,
-    max_ticks: int,
-    one_at_a_time: bool,
-) -> tuple[int, int]:
-    """Play ticks until an agent awaits a choice or ``max_ticks`` ticks are complete.
+class Static(NamedTuple):
+    """The constants of an episode: one map, one config, one controller.
 
-    A tick whose planning waits for choices stays open (``tick_open[0]``): the next call
-    plans the awaiting agents with ``choices`` and completes it. ``gains`` (n, 3) adds up,
-    per agent, the dirt vacuumed, the energy used and the excess max(0, D_t / D_req - 1).
-
-    Returns:
-        (ticks completed, agents awaiting a choice).
+    Attributes:
+        graph: the graph and its P_v.
+        rows: the graph's nodes by dirt class and row (BNPS).
+        params: the planners' parameters (their ``controller`` says who decides).
+        battery: (B_max, B_cons, k_charge).
     """
-    graph, rows, world, dirt = borrow(graph), borrow(rows), borrow(world), borrow(dirt)
-    order, fleet, metrics = borrow(order), borrow(fleet), borrow(metrics)
-    played = 0
-    while True:
-        t = world.clock[0] + 1
-        if not tick_open[0]:
-            if played >= max_ticks:
-                return played, 0
-            arrive_dirt(dirt, t, rng)
-            planned[:] = False
-            tick_open[0] = True
-        waiting = plan_fleet(
-            t, graph, rows, world, order, fleet, params, rng, kinds, nodes, choices, planned,
-            presets, one_at_a_time,
-        )  # fmt: skip
-        if waiting > 0:
-            return played, waiting
-        energy = step_world(world, dirt, order, battery, kinds, nodes, t)
-        record_tick(fleet, world, params)
-        accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
-        excess = max(0.0, dirt.counters[REMAINING] / d_req - 1.0) if d_req > 0.0 else 0.0
-        for i in range(world.agents.shape[0]):
-            gains[i, 0] += world.agents[i].vacuumed
-            gains[i, 1] += world.agents[i].energy
-            gains[i, 2] += excess
-        tick_open[0] = False
-        played += 1
+
+    graph: Graph
+    rows: ClassRows
+    params: PlanParams
+    battery: Battery
+
+
+class Episode(NamedTuple):
+    """Everything a reset creates: the state of one running episode.
+
+    Attributes:
+        world: positions, batteries, visit times.
+        dirt: the dirt on every node and its counters.
+        order: the nodes by visit time, per dirt class (PGS).
+        fleet: the planners' memory.
+        metrics: D and C per window (eqs. 7-8).
+        control: the step's inputs (choices) and outputs (planned actions, gains).
+    """
+
+    world: World
+    dirt: DirtState
+    order: VisitOrder
+    fleet: Fleet
+    metrics: Metrics
+    control: Control
+
+
+def build_static(
+    graph: Graph,
+    config: ModelConfig,
+    d_req: float | None,
+    *,
+    controller: int | None = None,
+    sequential: bool = False,
+) -> Static:
+    """The constants of episodes on ``graph`` under ``config``.
+
+    Args:
+        graph: the graph.
+        config: the model parameters.
+        d_req: the requirement in force (None: none).
+        controller: a ``Controller`` other than the config's strategy (the env's modes).
+        sequential: plan robots that await a choice one at a time (see ``plan_fleet``).
+    """
+    params = config.plan_params(d_req)._replace(sequential=sequential)
+    if controller is not None:  # the caller decides: Return checks asked, no scripted saving
+        params = params._replace(controller=int(controller), use_return=True, use_wait=False,
+                                 dock=False)  # fmt: skip
+    battery = Battery(float(config.b_max), float(config.b_cons), float(config.k_charge))
+    return Static(graph, build_class_rows(graph), params, battery)
 
 
 def initial_batteries(config: ModelConfig) -> np.ndarray:
@@ -84,6 +94,70 @@ def initial_batteries(config: ModelConfig) -> np.ndarray:
     if config.initial_battery == "full":
         return np.full(n, config.b_max)
     return config.b_max * (n - np.arange(n)) / n
+
+
+def new_episode(
+    static: Static, config: ModelConfig, rng: np.random.Generator, capacity: int
+) -> Episode:
+    """Tick 0: every agent at the base, no dirt, every node last cleaned at tick 0.
+
+    Args:
+        static: the episode's constants.
+        config: the model parameters (fleet size, batteries, window, Q(s) at the start).
+        rng: the episode's random generator (it draws the first dirt gaps).
+        capacity: number of D/C windows kept (older ones are overwritten).
+    """
+    graph, n = static.graph, config.n_agents
+    m = graph.p.shape[0]
+    return Episode(
+        world=init_world(n, m, graph.base, initial_batteries(config)),
+        dirt=init_dirt(graph.p, rng),
+        order=init_visit_order(graph.p),
+        fleet=init_fleet(n, graph.base, static.params, config.q_init),
+        metrics=init_metrics(config.window, capacity),
+        control=init_control(n),
+    )
+
+
+@kernel
+def advance(
+    static: Static, episode: Episode, rng: np.random.Generator, max_ticks: int
+) -> tuple[int, int]:
+    """Play ticks until an agent awaits a choice or ``max_ticks`` ticks are complete.
+
+    Each tick: dirt arrives (eq. 1), the fleet plans (``plan_fleet``), the world steps
+    (eqs. 3-5), the planners book it, the window sums grow (eqs. 7-8), and each robot's
+    ``Gain`` columns add up. A tick whose planning waits for choices stays open
+    (``control.tick_open``): the next call plans the awaiting agents with
+    ``control.choices`` and completes it.
+
+    Returns:
+        (ticks completed, agents awaiting a choice).
+    """
+    graph, rows, params, battery = borrow(static)
+    world, dirt, order, fleet, metrics, control = borrow(episode)
+    played = 0
+    while True:
+        t = world.clock[0] + 1
+        if not control.tick_open[0]:
+            if played >= max_ticks:
+                return played, 0
+            arrive_dirt(dirt, t, rng)
+            control.planned[:] = False
+            control.tick_open[0] = True
+        waiting = plan_fleet(t, graph, rows, world, order, fleet, control, params, rng)
+        if waiting > 0:
+            return played, waiting
+        energy = step_world(world, dirt, order, battery, control.kinds, control.nodes, t)
+        record_tick(fleet, world, params)
+        accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
+        excess = max(0.0, dirt.counters[REMAINING] / params.d_req - 1.0)  # 0 for d_req = inf
+        for i in range(world.agents.shape[0]):
+            control.gains[i, Gain.DIRT] += world.agents[i].vacuumed
+            control.gains[i, Gain.ENERGY] += world.agents[i].energy
+            control.gains[i, Gain.EXCESS] += excess
+        control.tick_open[0] = False
+        played += 1
 
 
 class Simulation:
@@ -109,32 +183,19 @@ class Simulation:
         self.config = config
         self.d_req = d_req
         self.rng = np.random.default_rng(seed)
-        self.graph = build_graph(grid_map.floor, grid_map.p_grid, grid_map.base)
-        self.rows = build_class_rows(self.graph)
-        m = self.graph.p.shape[0]
-        self.params = config.plan_params(d_req)
-        self.battery = Battery(float(config.b_max), float(config.b_cons), float(config.k_charge))
-        self.world = init_world(config.n_agents, m, self.graph.base, initial_batteries(config))
-        self.dirt = init_dirt(self.graph.p, self.rng)
-        self.order = init_visit_order(self.graph.p)
-        self.fleet = init_fleet(config.n_agents, self.graph.base, self.params, config.q_init)
-        self.metrics = init_metrics(config.window, capacity)
+        graph = build_graph(grid_map.floor, grid_map.p_grid, grid_map.base)
+        self.static = build_static(graph, config, d_req)
+        self.episode = new_episode(self.static, config, self.rng, capacity)
 
     @property
     def t(self) -> int:
         """The last completed tick."""
-        return int(self.world.clock[0])
+        return int(self.episode.world.clock[0])
 
     def run(self, n_ticks: int) -> None:
         """Advance ``n_ticks`` ticks (the scripted agents never wait for a choice)."""
-        n = self.config.n_agents
-        advance(
-            self.graph, self.rows, self.world, self.dirt, self.order, self.fleet, self.params,
-            self.battery, self.metrics, self.rng, np.full(n, -1), np.full(n, -1),
-            np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
-            np.zeros(1, dtype=np.bool_), np.zeros((n, 3)), 0.0, n_ticks, False,
-        )  # fmt: skip
+        advance(self.static, self.episode, self.rng, n_ticks)
 
     def close(self) -> None:
         """Close a partly filled last window (eq. 7 divides by its own length)."""
-        close_window(self.metrics)
+        close_window(self.episode.metrics)

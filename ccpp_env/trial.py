@@ -13,7 +13,7 @@ import numpy as np
 from ccpp_env.config import STRATEGIES, ModelConfig
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
 from ccpp_env.maps import GridMap, get_map, parse_map
-from ccpp_env.planning import fleet as fleet_codes
+from ccpp_env.planning.codes import Stat
 from ccpp_env.simulation import Simulation
 
 #: Target decision strategies in the order of the AMTDS Q-table and selection counts.
@@ -205,25 +205,25 @@ def run_trial(
 
 
 def _result(sim: Simulation, grid_map: GridMap, seed: int, seconds: float) -> TrialResult:
-    fleet = sim.fleet
+    fleet = sim.episode.fleet
     stats = fleet.stats.sum(axis=0)
     action_columns = {
-        "trips": fleet_codes.STAT_TRIPS,
-        "forced_home": fleet_codes.STAT_FORCED_HOME,
-        "returns": fleet_codes.STAT_RETURNS,
-        "waits": fleet_codes.STAT_WAITS,
-        "docks": fleet_codes.STAT_DOCKS,
-        "rest_ticks": fleet_codes.STAT_REST_TICKS,
-        "charges": fleet_codes.STAT_CHARGES,
+        "trips": Stat.TRIPS,
+        "forced_home": Stat.FORCED_HOME,
+        "returns": Stat.RETURNS,
+        "waits": Stat.WAITS,
+        "docks": Stat.DOCKS,
+        "rest_ticks": Stat.REST_TICKS,
+        "charges": Stat.CHARGES,
     }
-    n_windows = int(sim.metrics.window[0]["n_closed"])
-    energy = float(sim.metrics.C[:n_windows] @ _window_lengths(sim, n_windows))
+    n_windows = int(sim.episode.metrics.window[0]["n_closed"])
+    energy = float(sim.episode.metrics.C[:n_windows] @ _window_lengths(sim, n_windows))
     return TrialResult(
-        D=sim.metrics.D[:n_windows].copy(),
-        C=sim.metrics.C[:n_windows].copy(),
-        dirt_arrived=int(sim.dirt.counters[ARRIVED]),
-        dirt_vacuumed=int(sim.dirt.counters[VACUUMED]),
-        dirt_remaining=int(sim.dirt.counters[REMAINING]),
+        D=sim.episode.metrics.D[:n_windows].copy(),
+        C=sim.episode.metrics.C[:n_windows].copy(),
+        dirt_arrived=int(sim.episode.dirt.counters[ARRIVED]),
+        dirt_vacuumed=int(sim.episode.dirt.counters[VACUUMED]),
+        dirt_remaining=int(sim.episode.dirt.counters[REMAINING]),
         energy=energy,
         selections=dict(
             zip(TARGET_STRATEGIES, map(int, fleet.selections.sum(axis=0)), strict=True)

@@ -7,7 +7,7 @@ sequence). A copy whose episode ends is reset at once; its slots report ``done``
 and ``"terminal_observation"``, so SB3 bootstraps the value correctly. ``action_masks()``
 serves sb3-contrib's MaskablePPO.
 
-One compiled call steps the drivers of all K copies (``ccpp_env.envs.batch``): a Python loop
+One compiled call steps the episodes of all K copies (``ccpp_env.envs.copies``): a Python loop
 over ``env.step`` would pay the entry price of a compiled call and the dicts of the PettingZoo
 API K times per step (``benchmarks/train_speed.py`` measures both against SuperSuit).
 """
@@ -21,7 +21,7 @@ import gymnasium
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from ccpp_env.envs.batch import DriverBatch
+from ccpp_env.envs.copies import CopyBatch
 from ccpp_env.envs.parallel import CCPPEnv
 
 
@@ -53,7 +53,7 @@ class CCPPVecEnv(VecEnv):
         self._actions = np.zeros(self.num_envs, dtype=np.int64)
         self._masks = np.ones((self.num_envs, n_actions), dtype=np.bool_)
         self._episode_seeds: list[np.random.SeedSequence | None] = [None] * num_envs
-        self._batch: DriverBatch | None = None
+        self._batch: CopyBatch | None = None
 
     # ------------------------------------------------------------------ stepping
     def reset(self) -> np.ndarray:
@@ -64,11 +64,17 @@ class CCPPVecEnv(VecEnv):
                 self._episode_seeds[k] = np.random.SeedSequence(first + k)
             self._reset_copy(k)
         self._reset_seeds()
-        self._batch = DriverBatch(
-            [env.driver for env in self.envs], [env.observer for env in self.envs]
-        )
-        self._masks = self._batch.masks()
-        return self._batch.observations()
+        self._batch = CopyBatch(self.envs[0].static, [env.copy for env in self.envs])
+        self._masks = self._all_masks()
+        return self._all_observations()
+
+    def _all_observations(self) -> np.ndarray:
+        """(num_envs, k) float32, a fresh copy of every copy's observations."""
+        return np.concatenate([env.copy.observations for env in self.envs])
+
+    def _all_masks(self) -> np.ndarray:
+        """(num_envs, n_actions) bool, every copy's action masks."""
+        return np.concatenate([env.copy.masks for env in self.envs]).astype(bool)
 
     def _reset_copy(self, k: int) -> None:
         sequence = self._episode_seeds[k]
@@ -78,7 +84,7 @@ class CCPPVecEnv(VecEnv):
             seed = int(child.generate_state(1)[0])
         self.envs[k].reset(seed=seed)
         if self._batch is not None:
-            self._batch.refresh(k, self.envs[k].observer)
+            self._batch.replace(k, self.envs[k].copy)
 
     def step_async(self, actions: np.ndarray) -> None:
         """Store the actions of every slot."""
@@ -91,26 +97,27 @@ class CCPPVecEnv(VecEnv):
         actions = self._actions.reshape(copies, n).copy()
         actions[(actions < 0) | (actions >= self._masks.shape[1])] = 0  # counts as action 0
         ticks_left = np.array([env.ticks_left for env in self.envs], dtype=np.int64)
-        gains, played = self._batch.step(actions, ticks_left)
+        played = self._batch.step(actions, ticks_left)
         rewards = np.empty(self.num_envs, dtype=np.float32)
         dones = np.zeros(self.num_envs, dtype=bool)
         infos: list[dict[str, Any]] = []
         ended = []
         for k, env in enumerate(self.envs):
-            reward, truncated, info = env.conclude_step(gains[k], int(played[k]))
+            gains = env.copy.episode.control.gains
+            reward, truncated, info = env.conclude_step(gains, int(played[k]))
             rewards[k * n : (k + 1) * n] = reward
             infos.extend(info)
             if truncated:
                 ended.append(k)
-        observations = self._batch.observations()
+        observations = self._all_observations()
         for k in ended:
             dones[k * n : (k + 1) * n] = True
             for slot in range(k * n, (k + 1) * n):
                 infos[slot]["terminal_observation"] = observations[slot].copy()
                 infos[slot]["TimeLimit.truncated"] = True
             self._reset_copy(k)
-            observations[k * n : (k + 1) * n] = self.envs[k].observer.observations
-        self._masks = self._batch.masks()
+            observations[k * n : (k + 1) * n] = self.envs[k].copy.observations
+        self._masks = self._all_masks()
         return observations, rewards, dones, infos
 
     def action_masks(self) -> np.ndarray:
@@ -156,8 +163,8 @@ class CCPPVecEnv(VecEnv):
         if method_name == "reset" and self._batch is not None:
             n = self.n_agents
             for k in values:
-                self._batch.refresh(k, self.envs[k].observer)
-                self._masks[k * n : (k + 1) * n] = self.envs[k].observer.masks.astype(bool)
+                self._batch.replace(k, self.envs[k].copy)
+                self._masks[k * n : (k + 1) * n] = self.envs[k].copy.masks.astype(bool)
         return self._per_slot(indices, values)
 
     def has_attr(self, attr_name: str) -> bool:

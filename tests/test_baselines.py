@@ -22,11 +22,11 @@ def play(strategy, regime, return_mode, seed, ticks, sequential, map_name="b", p
         sequential_decisions=sequential, return_mode=return_mode,
     )  # fmt: skip
     policy = ScriptedPolicy(strategy, regime, return_mode, seed=policy_seed)
-    observations, _ = env.reset(seed=seed)
+    observations, infos = env.reset(seed=seed)
     policy.reset(env)
     windows, ticks_reported = [], 0
     while env.agents:
-        observations, _, _, _, infos = env.step(policy.act(observations))
+        observations, _, _, _, infos = env.step(policy.act(observations, infos))
         windows += infos["robot_0"]["windows"]
         ticks_reported += infos["robot_0"]["ticks"]
     assert ticks_reported == env.tick == ticks
@@ -40,7 +40,7 @@ def test_sequential_decisions_reproduce_run_trial_exactly(strategy, regime, retu
     trial = ccpp_env.run_trial("b", strategy, regime, 3000, seed=5, return_mode=return_mode)
     np.testing.assert_array_equal(d, trial.D)
     np.testing.assert_array_equal(c, trial.C)
-    assert int(env.driver.dirt.counters[0]) == trial.dirt_arrived
+    assert int(env.episode.dirt.counters[0]) == trial.dirt_arrived
 
 
 @pytest.mark.slow

@@ -190,9 +190,13 @@ def test_env_speed_benchmark_runs_and_prints_both_modes():
         cwd=root, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    lines = [line.split() for line in done.stdout.splitlines()[1:]]
-    assert [line[0] for line in lines] == ["move", "strategy"]
-    assert all(float(line[2]) > 0 and float(line[5]) > 0 for line in lines)
+    import re
+
+    lines = done.stdout.splitlines()[1:]
+    assert [line.split()[0] for line in lines] == ["move", "strategy"]
+    for line in lines:  # ours, the do-nothing env and the minimal env, each a positive rate
+        rates = re.findall(r"(?:ccpp_v0|do-nothing|minimal)\s+(\d+)", line)
+        assert len(rates) == 3 and all(float(rate) > 0 for rate in rates), line
 
 
 def test_train_speed_benchmark_runs():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import ccpp_env
-from ccpp_env.envs.strategy import Choice
+from ccpp_env.planning.codes import Choice, Mode, Stat, Trip
 
 WALLED = "#######\n#rr.gg#\n#.#B#r#\n#g....#\n#######"
 
@@ -28,14 +28,13 @@ def test_every_robot_decides_at_the_start_and_only_deciders_may_choose():
         actions = {}
         for agent in env.agents:
             mask = observations[agent]["action_mask"]
-            awaiting = env.driver.fleet.planners[env.possible_agents.index(agent)].awaiting
-            if not awaiting:
+            if not infos[agent]["deciding"]:
                 assert mask.tolist() == [1, 0, 0, 0, 0, 0, 0]  # only the no-op
             actions[agent] = int(rng.choice(np.flatnonzero(mask)))
         observations, _, _, _, infos = env.step(actions)
         if not env.agents:
             break
-        assert env.driver.fleet.planners["awaiting"].any()  # a step ends at a decision
+        assert any(info["deciding"] for info in infos.values())  # a step ends at a decision
 
 
 def test_ticks_in_infos_add_up_and_windows_are_reported_once():
@@ -55,32 +54,32 @@ def test_illegal_choices_are_no_ops_and_wait_rests_at_the_base():
     env.reset(seed=0)
     # RETURN at the full base is illegal: played as the no-op, the robot stays and asks again.
     _, _, _, _, infos = env.step({"robot_0": int(Choice.RETURN), "robot_1": 1, "robot_2": 1})
-    planners = env.driver.fleet.planners
-    assert env.world.agents[0].position == env.graph.base and planners[0].awaiting
+    planners = env.episode.fleet.planners
+    assert env.world.agents[0].position == env.graph.base and infos["robot_0"]["deciding"]
     env.step({"robot_0": int(Choice.WAIT)})
-    assert env.driver.fleet.stats[0].tolist()[3] == 1  # one Wait taken
-    assert planners[0].mode == 2  # RESTING for T_wait = 20 ticks
+    assert env.episode.fleet.stats[0, Stat.WAITS] == 1  # one Wait taken
+    assert planners[0].mode == Mode.RESTING  # for T_wait = 20 ticks
 
 
 def test_return_at_a_checkpoint_goes_home_and_charges():
     env = make(k_return=1.0)  # a checkpoint after every 10 ticks of moving
-    observations, _ = env.reset(seed=3)
+    observations, infos = env.reset(seed=3)
     returned = False
     while env.agents and not returned:
         actions = {}
         for i, agent in enumerate(env.possible_agents):
-            planner = env.driver.fleet.planners[i]
-            checkpoint = planner.awaiting and planner.checkpoint
+            checkpoint = infos[agent]["checkpoint"]
+            assert not checkpoint or infos[agent]["deciding"]
             actions[agent] = int(Choice.RETURN if checkpoint else Choice.RS)
             returned |= bool(checkpoint and i == 0)
-        observations, *_ = env.step(actions)
+        observations, _, _, _, infos = env.step(actions)
     assert returned
-    planner, stats = env.driver.fleet.planners[0], env.driver.fleet.stats[0]
-    assert planner.trip_kind == 2 and planner.target == env.graph.base  # HOME_RETURN
-    assert stats[2] == 1  # one Return
+    planner, stats = env.episode.fleet.planners[0], env.episode.fleet.stats[0]
+    assert planner.trip_kind == Trip.HOME_RETURN and planner.target == env.graph.base
+    assert stats[Stat.RETURNS] == 1
     channels = observations["robot_0"]["observation"]
     # On its way home, charging, or (the step runs to the next decision) charged already.
-    assert channels[3] + channels[5] == 1.0 or stats[6] >= 1
+    assert channels[3] + channels[5] == 1.0 or stats[Stat.CHARGES] >= 1
 
 
 @pytest.mark.parametrize("sequential", [False, True])

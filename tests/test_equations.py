@@ -24,7 +24,8 @@ from ccpp_env.core.dirt import (
 from ccpp_env.core.graph import build_graph, distance
 from ccpp_env.core.metrics import accumulate_metrics, close_window, init_metrics
 from ccpp_env.core.visit_order import NONE, init_visit_order, record_visit
-from ccpp_env.core.world import CHARGE, MOVE, REST, Battery, init_world, step_world
+from ccpp_env.core.world import Act, Battery, init_world, step_world
+from ccpp_env.planning.codes import PathRule
 from ccpp_env.planning.energy_saving import (
     action_probability,
     estimate_requirement,
@@ -34,7 +35,7 @@ from ccpp_env.planning.energy_saving import (
 )
 from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.neighbourhood import build_class_rows, dirtiest_neighbour
-from ccpp_env.planning.paths import GPG, SHORTEST, can_reach, next_step, planned_path_dirt
+from ccpp_env.planning.paths import can_reach, next_step, planned_path_dirt
 from ccpp_env.planning.strategies import (
     expected_dirt,
     target_bnps,
@@ -236,7 +237,7 @@ def step(state, kinds, targets, t, battery=BATTERY):
 def test_eq3_eq5_moving_costs_b_cons_staying_and_charging_cost_zero():
     world = (state := small_world(3, battery=2000.0))[0]
     # agent 0 moves 0 -> 1, agent 1 "moves" to its own node (stays), agent 2 charges
-    assert step(state, [MOVE, MOVE, CHARGE], [1, 0, 0], 1) == 3.0  # fleet energy
+    assert step(state, [Act.MOVE, Act.MOVE, Act.CHARGE], [1, 0, 0], 1) == 3.0  # fleet energy
     assert list(world.agents["position"]) == [1, 0, 0]
     assert list(world.agents["energy"]) == [3.0, 0.0, 0.0]  # E_t(i) = B_cons when moving
     assert list(world.agents["battery"]) == [1997.0, 2000.0, 2001.0]
@@ -252,10 +253,10 @@ def test_eq4_charge_adds_one_over_k_and_caps_at_b_max(b_max, k_charge, b0, ticks
     battery, n = Battery(b_max, 3.0, k_charge), 0
     while state[0].agents[0].battery < b_max:
         n += 1
-        assert step(state, [CHARGE], [0], n, battery) == 0.0
+        assert step(state, [Act.CHARGE], [0], n, battery) == 0.0
         assert state[0].agents[0].battery == min(b_max, b0 + n / k_charge)
     assert n == ticks
-    step(state, [CHARGE], [0], n + 1, battery)
+    step(state, [Act.CHARGE], [0], n + 1, battery)
     assert state[0].agents[0].battery == b_max
 
 
@@ -263,19 +264,19 @@ def test_charge_cleans_the_base_rest_does_not_clean():
     world, dirt, order = state = small_world(2, positions=[0, 4])
     put_dirt(dirt, 0, 2)
     put_dirt(dirt, 4, 3)
-    step(state, [CHARGE, REST], [0, 4], 7)
+    step(state, [Act.CHARGE, Act.REST], [0, 4], 7)
     assert list(world.agents["vacuumed"]) == [2, 0]
     assert list(dirt.amount[[0, 4]]) == [0, 3] and list(world.t_visit[[0, 4]]) == [7, 0]
     assert world.agents[1].battery == 2700.0 and world.agents[1].energy == 0.0
     assert not world.visited[1, 4] and world.agents[1].n_visited == 1  # resting is no visit
-    step(state, [REST, MOVE], [0, 4], 8)  # now stay (MOVE to own node): cleans
+    step(state, [Act.REST, Act.MOVE], [0, 4], 8)  # now stay (MOVE to own node): cleans
     assert world.agents[1].vacuumed == 3 and world.t_visit[4] == 8 and world.visited[1, 4]
 
 
 def test_two_agents_on_one_node_lower_index_gets_the_dirt():
     world, dirt, order = state = small_world(3, positions=[0, 1, 0])
     put_dirt(dirt, 1, 4)
-    assert step(state, [MOVE, MOVE, MOVE], [1, 1, 1], 5) == 6.0  # agents 0, 2 move in
+    assert step(state, [Act.MOVE, Act.MOVE, Act.MOVE], [1, 1, 1], 5) == 6.0  # agents 0, 2 move in
     assert list(world.agents["vacuumed"]) == [4, 0, 0]
     assert list(dirt.counters) == [4, 4, 0] and world.t_visit[1] == 5
 
@@ -283,7 +284,7 @@ def test_two_agents_on_one_node_lower_index_gets_the_dirt():
 def test_t_visit_and_visited_bookkeeping():
     world, dirt, order = state = small_world(2)
     for t, v in enumerate([1, 2, 1, 0], start=1):  # agent 0 walks 0-1-2-1-0, agent 1 stays
-        step(state, [MOVE, MOVE], [v, 0], t)
+        step(state, [Act.MOVE, Act.MOVE], [v, 0], t)
     assert world.clock[0] == 4
     assert list(world.t_visit[:3]) == [4, 3, 2] and world.t_visit[3:].max() == 0
     assert list(world.agents["n_visited"]) == [3, 1]
@@ -370,15 +371,15 @@ def pgs_probabilities(el, pos, n_g):
 def test_target_pgs_returns_only_true_top_ng_members():
     grid_map = parse_map("Bog#r\nrg.#x\no.rgx\n", legend={"x": 0.02})
     sim = Simulation(grid_map, ModelConfig(strategy="pgs", n_agents=3, b_max=60.0), 7, 4)
-    rng, m = np.random.default_rng(8), len(sim.graph.p)
+    rng, m = np.random.default_rng(8), len(sim.static.graph.p)
     for _ in range(8):
         sim.run(40)
-        t, t_visit = sim.t, sim.world.t_visit  # the decision time of the next tick
-        el = sim.graph.p * (t - t_visit)
+        t, t_visit = sim.t, sim.episode.world.t_visit  # the decision time of the next tick
+        el = sim.static.graph.p * (t - t_visit)
         for pos in range(m):
             allowed = set(pgs_probabilities(el, pos, 5))
             for _ in range(10):
-                assert target_pgs(sim.order, t_visit, t, pos, 5, rng) in allowed
+                assert target_pgs(sim.episode.order, t_visit, t, pos, 5, rng) in allowed
 
 
 # 2x4 open.  Nodes 1-5 red: a=1 b=2 c=3 d=4 e=5; nodes 0, 6, 7 have P = 1e-6.  t = 10.
@@ -487,17 +488,17 @@ def test_gpg_steps_to_dirtiest_shortest_path_neighbour_shortest_ignores_el():
     rng, t_visit = np.random.default_rng(13), np.full(13, 90, dtype=np.int64)
     # (0,0) -> (2,4), d = 6: E (0,1)=1 and S (1,0)=4 both on shortest paths.
     t_visit[1], t_visit[4] = 0, 50
-    assert {next_step(g, t_visit, 100, 0, 12, GPG, rng) for _ in range(50)} == {1}
+    assert {next_step(g, t_visit, 100, 0, 12, PathRule.GPG, rng) for _ in range(50)} == {1}
     t_visit[1] = 50  # equal EL: random between the two
-    assert_frequencies([next_step(g, t_visit, 100, 0, 12, GPG, rng) for _ in range(2000)],
+    assert_frequencies([next_step(g, t_visit, 100, 0, 12, PathRule.GPG, rng) for _ in range(2000)],
                        {1: 0.5, 4: 0.5})  # fmt: skip
     # (1,1) -> (0,3): only S (2,1)=9 is on a shortest path, however dirty N and W are.
     t_visit[[1, 4]], t_visit[9] = 0, 99
-    assert {next_step(g, t_visit, 100, 5, 2, GPG, rng) for _ in range(50)} == {9}
-    assert next_step(g, t_visit, 100, 7, 7, GPG, rng) == 7
+    assert {next_step(g, t_visit, 100, 5, 2, PathRule.GPG, rng) for _ in range(50)} == {9}
+    assert next_step(g, t_visit, 100, 7, 7, PathRule.GPG, rng) == 7
     # SHORTEST ignores EL: node 1 much dirtier than node 4, still each half the time
     t_visit[:], t_visit[1] = 99, 0
-    draws = [next_step(g, t_visit, 100, 0, 12, SHORTEST, rng) for _ in range(2000)]
+    draws = [next_step(g, t_visit, 100, 0, 12, PathRule.SHORTEST, rng) for _ in range(2000)]
     assert_frequencies(draws, {1: 0.5, 4: 0.5})
 
 
@@ -508,11 +509,15 @@ def test_eq11_planned_path_dirt_is_mean_future_el():
     # GPG: t11 E node 1 (9p > S node 4 6p); t12 E node 2 (12p > S node 5 4p);
     # t13 tie node 6 = node 3 = 10p, S first in N,S,W,E order: node 6; t14 node 7 (7p).
     expected = (P_RED * 9 + P_RED * 12 + P_RED * 10 + P_RED * 7) / 4
-    assert planned_path_dirt(g, t_visit, 10, 0, 7, GPG) == pytest.approx(expected, rel=1e-12)
+    assert planned_path_dirt(g, t_visit, 10, 0, 7, PathRule.GPG) == pytest.approx(
+        expected, rel=1e-12
+    )
     # SHORTEST: first shortest neighbour each step: nodes 4 5 6 7 -> 6p, 4p, 10p, 7p.
     expected = (P_RED * 6 + P_RED * 4 + P_RED * 10 + P_RED * 7) / 4
-    assert planned_path_dirt(g, t_visit, 10, 0, 7, SHORTEST) == pytest.approx(expected, rel=1e-12)
-    assert planned_path_dirt(g, t_visit, 10, 3, 3, GPG) == 0.0
+    assert planned_path_dirt(g, t_visit, 10, 0, 7, PathRule.SHORTEST) == pytest.approx(
+        expected, rel=1e-12
+    )
+    assert planned_path_dirt(g, t_visit, 10, 3, 3, PathRule.GPG) == 0.0
 
 
 def test_can_reach_boundary():

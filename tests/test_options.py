@@ -11,8 +11,8 @@ import ccpp_env
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.graph import build_graph
 from ccpp_env.core.world import AGENT_DTYPE
+from ccpp_env.planning.codes import Mode
 from ccpp_env.planning.energy_saving import estimate_requirement
-from ccpp_env.planning.fleet import RESTING
 from ccpp_env.planning.strategies import target_repulsive
 from ccpp_env.simulation import Simulation
 
@@ -34,14 +34,14 @@ def test_el_time_decision_sees_el_zero_at_time_0_and_tick_sees_el_1():
     decision, tick = sim_for(), sim_for(el_time="tick")
     decision.run(1)
     tick.run(1)
-    assert math.isnan(decision.fleet.planners[0].theta)
-    assert tick.fleet.planners[0].theta == pytest.approx(0.2)
+    assert math.isnan(decision.episode.fleet.planners[0].theta)
+    assert tick.episode.fleet.planners[0].theta == pytest.approx(0.2)
 
 
 def test_bnps_learn_zero_lets_an_el_of_0_set_theta():
     sim = sim_for(bnps_learn_zero=True)
     sim.run(1)
-    assert sim.fleet.planners[0].theta == 0.0
+    assert sim.episode.fleet.planners[0].theta == 0.0
 
 
 @pytest.mark.parametrize("wait_at_start", [False, True])
@@ -50,7 +50,7 @@ def test_wait_at_start_makes_the_initial_battery_count_as_a_charge(wait_at_start
     # P_act = 1, so a Wait check at tick 1 always rests.
     sim = sim_for("pgs", "wait", 2, min_visited=0, wait_at_start=wait_at_start)
     sim.run(1)
-    resting = sim.fleet.planners["mode"] == RESTING
+    resting = sim.episode.fleet.planners["mode"] == Mode.RESTING
     assert resting.all() if wait_at_start else not resting.any()
 
 

@@ -12,7 +12,7 @@ import pytest
 
 import ccpp_env
 from ccpp_env.config import ModelConfig
-from ccpp_env.planning.fleet import STAT_REST_TICKS
+from ccpp_env.planning.codes import Stat
 from ccpp_env.simulation import Simulation
 
 STRATEGIES = list(ccpp_env.STRATEGIES)
@@ -29,21 +29,21 @@ def small_sim(walled_map, strategy="amtds-esc", regime="usual", seed=0, **option
 @pytest.mark.parametrize("regime", ccpp_env.REGIMES)
 def test_every_tick_agents_move_one_edge_and_keep_battery_in_range(walled_map, strategy, regime):
     sim = small_sim(walled_map, strategy, regime, seed=1)
-    neighbours = sim.graph.neighbours
-    previous = sim.world.agents["position"].copy()
+    neighbours = sim.static.graph.neighbours
+    previous = sim.episode.world.agents["position"].copy()
     for _ in range(3000):
         sim.run(1)
-        agents = sim.world.agents
+        agents = sim.episode.world.agents
         for i, (before, after) in enumerate(zip(previous, agents["position"], strict=True)):
             assert after == before or after in neighbours[before], (i, before, after)
-            row, col = sim.graph.rc[after]
+            row, col = sim.static.graph.rc[after]
             assert walled_map.floor[row, col] and walled_map.rows[row][col] != "#"
         assert (agents["battery"] >= 0).all() and (agents["battery"] <= SMALL["b_max"]).all()
         previous = agents["position"].copy()
-    amounts = sim.dirt.amount
-    arrived, vacuumed, remaining = sim.dirt.counters
+    amounts = sim.episode.dirt.amount
+    arrived, vacuumed, remaining = sim.episode.dirt.counters
     assert arrived == vacuumed + remaining and remaining == amounts.sum()
-    assert (amounts[sim.graph.p == 0] == 0).all()
+    assert (amounts[sim.static.graph.p == 0] == 0).all()
 
 
 def test_d_is_the_mean_total_dirt_per_tick_and_c_the_mean_fleet_energy(walled_map):
@@ -51,13 +51,13 @@ def test_d_is_the_mean_total_dirt_per_tick_and_c_the_mean_fleet_energy(walled_ma
     dirt_per_tick, energy_per_tick = [], []
     for _ in range(70):
         sim.run(1)
-        dirt_per_tick.append(sim.dirt.amount.sum())
-        energy_per_tick.append(sim.world.agents["energy"].sum())
+        dirt_per_tick.append(sim.episode.dirt.amount.sum())
+        energy_per_tick.append(sim.episode.world.agents["energy"].sum())
     expected_d = np.array(dirt_per_tick).reshape(10, 7).mean(axis=1)
     expected_c = np.array(energy_per_tick).reshape(10, 7).mean(axis=1)
-    assert sim.metrics.window[0]["n_closed"] == 10
-    np.testing.assert_allclose(sim.metrics.D[:10], expected_d, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(sim.metrics.C[:10], expected_c, rtol=0, atol=1e-12)
+    assert sim.episode.metrics.window[0]["n_closed"] == 10
+    np.testing.assert_allclose(sim.episode.metrics.D[:10], expected_d, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sim.episode.metrics.C[:10], expected_c, rtol=0, atol=1e-12)
 
 
 def _duty_cycle_energy(sim: Simulation, rest_ticks: np.ndarray) -> float:
@@ -65,7 +65,7 @@ def _duty_cycle_energy(sim: Simulation, rest_ticks: np.ndarray) -> float:
     # ticks, and does nothing else: M_i + charging + R_i = T, so
     # M_i = (T - R_i + k (B_max - b_i(T))) / (1 + k B_cons); the energy is B_cons sum_i M_i.
     cfg = sim.config
-    battery_used = cfg.b_max - sim.world.agents["battery"]
+    battery_used = cfg.b_max - sim.episode.world.agents["battery"]
     moving = (sim.t - rest_ticks + cfg.k_charge * battery_used) / (1 + cfg.k_charge * cfg.b_cons)
     return float(cfg.b_cons * moving.sum())
 
@@ -80,7 +80,7 @@ def test_energy_follows_the_duty_cycle_of_moving_charging_and_resting(
     sim.run(5000)
     sim.close()
     result = ccpp_env.trial._result(sim, walled_map, 3, 0.0)
-    rest_ticks = sim.fleet.stats[:, STAT_REST_TICKS]
+    rest_ticks = sim.episode.fleet.stats[:, Stat.REST_TICKS]
     if regime == "usual" or (regime == "return" and return_mode == "charge"):
         assert rest_ticks.sum() == 0  # so C is 15-like: the duty cycle alone
     assert result.energy == pytest.approx(_duty_cycle_energy(sim, rest_ticks), abs=1e-9)
@@ -151,9 +151,9 @@ def _small_results() -> dict[str, list[float]]:
             sim = Simulation(grid, config, seed=4, capacity=10)
             sim.run(400)
             out[f"{strategy}/{regime}"] = [
-                *sim.metrics.D.tolist(),
-                *sim.metrics.C.tolist(),
-                *sim.fleet.stats.sum(axis=0).tolist(),
+                *sim.episode.metrics.D.tolist(),
+                *sim.episode.metrics.C.tolist(),
+                *sim.episode.fleet.stats.sum(axis=0).tolist(),
             ]
     return out
 

@@ -7,12 +7,10 @@ from ccpp_env.core.dirt import DirtState, arrive_dirt, init_dirt, sample_gap, va
 from ccpp_env.core.graph import Graph, build_graph, distance
 from ccpp_env.core.metrics import Metrics, accumulate_metrics, close_window, init_metrics
 from ccpp_env.core.visit_order import VisitOrder, init_visit_order, record_visit
-from ccpp_env.core.world import CHARGE, MOVE, REST, Battery, World, init_world, step_world
+from ccpp_env.core.world import Act, Battery, World, init_world, step_world
 
 __all__ = [
-    "CHARGE",
-    "MOVE",
-    "REST",
+    "Act",
     "Battery",
     "DirtState",
     "Graph",

@@ -7,6 +7,7 @@ share one cleaning, credited to the lowest index) -> batteries and energy -> met
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -15,10 +16,13 @@ from ccpp_env.core.dirt import DirtState, vacuum
 from ccpp_env.core.jit import inline_kernel, record_dtype
 from ccpp_env.core.visit_order import VisitOrder, record_visit
 
-# What an agent does in a tick (the per-agent "kind" given to ``step_world``).
-MOVE = 0  #: go to the given node: a neighbour (costs B_cons), or the same node (stay, free)
-CHARGE = 1  #: charge at the base: b += 1 / k_charge up to B_max (eq. 4); cleans the base
-REST = 2  #: stay without cleaning and without energy (Wait, docking)
+
+class Act(IntEnum):
+    """What an agent does in a tick (the per-agent kind given to ``step_world``)."""
+
+    MOVE = 0  #: go to the given node: a neighbour (costs B_cons), or the same node (stay, free)
+    CHARGE = 1  #: charge at the base: b += 1 / k_charge up to B_max (eq. 4); cleans the base
+    REST = 2  #: stay without cleaning and without energy (Wait, docking)
 
 
 #: Per agent: v^i(t), b^i(t), L_t(i) and E_t(i) of the last tick, distinct nodes visited.
@@ -103,8 +107,8 @@ def step_world(
         dirt: the dirt, cleaned in place.
         order: the visit order, updated for every cleaned node.
         battery: the battery parameters.
-        kinds: (n,) ``MOVE``, ``CHARGE`` or ``REST`` per agent.
-        targets: (n,) the node each ``MOVE`` goes to (a neighbour or the agent's own node).
+        kinds: (n,) ``Act`` per agent.
+        targets: (n,) the node each ``Act.MOVE`` goes to (a neighbour or the agent's own node).
         t: the tick being played.
 
     Returns:
@@ -122,16 +126,16 @@ def step_world(
         kind = kinds[i]
         agent.vacuumed = 0
         agent.energy = 0.0
-        if kind == MOVE:
+        if kind == Act.MOVE:
             if targets[i] != agent.position:
                 agent.position = targets[i]
                 agent.battery -= battery.b_cons  # eq. (3)
                 agent.energy = battery.b_cons  # eq. (5): moving costs B_cons
                 total_energy += battery.b_cons
-        elif kind == CHARGE:
+        elif kind == Act.CHARGE:
             # eq. (4): a full charge from b takes k_charge (B_max - b) ticks.
             agent.battery = min(battery.b_max, agent.battery + 1.0 / battery.k_charge)
-        if kind != REST:
+        if kind != Act.REST:
             v = agent.position
             _note_visit(visited, visited_list, agent, i, v)
             if t_visit[v] != t:  # the first agent on v this tick gets the dirt

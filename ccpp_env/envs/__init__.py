@@ -7,10 +7,9 @@ from typing import Any
 from pettingzoo.utils import wrappers
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from ccpp_env.envs.moves import Action
 from ccpp_env.envs.parallel import CCPPEnv
 from ccpp_env.envs.recording import record_episode, save_animation
-from ccpp_env.envs.strategy import Choice
+from ccpp_env.planning.codes import Action, Choice
 
 
 def parallel_env(**kwargs: Any) -> CCPPEnv:

@@ -9,6 +9,7 @@ are squashed to x / (1 + x), so every channel lies in [0, 1].
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -16,20 +17,26 @@ import numpy as np
 from ccpp_env.core.graph import Graph
 from ccpp_env.core.jit import borrow, kernel
 from ccpp_env.core.world import World
+from ccpp_env.planning.codes import Mode, Trip
 from ccpp_env.planning.energy_saving import estimate_requirement, importance, past_rates
+from ccpp_env.planning.fleet import Fleet
 from ccpp_env.planning.strategies import expected_dirt
 
-#: Scalar channels, in order (see ``observation_size``).
-SCALARS = (
-    "row",  # r / (H - 1)
-    "col",  # c / (W - 1)
-    "battery",  # b / B_max
-    "charging",  # 1 while charging at the base
-    "at_base",  # 1 on the base node
-    "homing",  # 1 while the robot is on its way home to charge (RETURN or the battery)
-    "requirement",  # x / (1 + x) with x = |V| EV / D_req (eq. 9); 0 without a D_req
-    "importance",  # Imp (eq. 12) from the last T_s and T_l moving ticks
-)
+
+class Scalar(IntEnum):
+    """The scalar channels, the first ``len(Scalar)`` entries of an observation."""
+
+    ROW = 0  #: r / (H - 1)
+    COL = 1  #: c / (W - 1)
+    BATTERY = 2  #: b / B_max
+    CHARGING = 3  #: 1 while charging at the base
+    AT_BASE = 4  #: 1 on the base node
+    HOMING = 5  #: 1 while on the way home to charge (RETURN or the battery check)
+    REQUIREMENT = 6  #: x / (1 + x) with x = |V| EV / D_req (eq. 9); 0 without a D_req
+    IMPORTANCE = 7  #: Imp (eq. 12) from the last T_s and T_l recorded ticks, U_f = 0
+
+
+N_SCALARS = len(Scalar)
 #: Channels of the local window, each (2 radius + 1)^2 cells, row-major, centred on the robot.
 WINDOW_CHANNELS = ("expected_dirt", "robots", "obstacle")
 
@@ -37,11 +44,11 @@ WINDOW_CHANNELS = ("expected_dirt", "robots", "obstacle")
 def observation_size(radius: int, coarse: int) -> int:
     """Length of the flat observation vector."""
     side = 2 * radius + 1
-    return len(SCALARS) + len(WINDOW_CHANNELS) * side * side + coarse * coarse
+    return N_SCALARS + len(WINDOW_CHANNELS) * side * side + coarse * coarse
 
 
 class ObsParams(NamedTuple):
-    """Scalars of the observation: B_max, D_req (0: none), N_range, T_s, the window radius."""
+    """Scalars of the observation: B_max, D_req (inf: none), N_range, T_s, the window radius."""
 
     b_max: float
     d_req: float
@@ -93,22 +100,24 @@ def _squash(x: float) -> float:
 def observe(
     graph: Graph,
     world: World,
-    charging: np.ndarray,
-    homing: np.ndarray,
-    recent: np.ndarray,
-    recent_count: np.ndarray,
+    fleet: Fleet,
     params: ObsParams,
     coarse_map: CoarseMap,
     rng: np.random.Generator,
     out: np.ndarray,
-    one_tick: bool = False,
+    one_tick: bool,
 ) -> None:
     """Write every robot's observation into ``out`` (n, observation_size) float32.
 
     With ``one_tick`` the caller promises one tick passed since the last call, so only the
     robots' nodes can have been cleaned; else every node's visit time is compared.
     """
-    graph, world, coarse_map = borrow(graph), borrow(world), borrow(coarse_map)
+    graph, world, fleet, coarse_map = (
+        borrow(graph),
+        borrow(world),
+        borrow(fleet),
+        borrow(coarse_map),
+    )
     b_max, d_req, n_range, t_s, radius = params
     height, width = graph.node_index.shape
     t = world.clock[0]
@@ -124,23 +133,23 @@ def observe(
             coarse_map.block_p_visit[block] += graph.p[v] * (world.t_visit[v] - seen[v])
             seen[v] = world.t_visit[v]
     for i in range(n):
-        agent, row = world.agents[i], out[i]
+        agent, planner, row = world.agents[i], fleet.planners[i], out[i]
         pos = agent.position
         r0, c0 = graph.rc[pos, 0], graph.rc[pos, 1]
-        row[0] = r0 / max(height - 1, 1)
-        row[1] = c0 / max(width - 1, 1)
-        row[2] = agent.battery / b_max
-        row[3] = charging[i]
-        row[4] = pos == graph.base
-        row[5] = homing[i]
+        row[Scalar.ROW] = r0 / max(height - 1, 1)
+        row[Scalar.COL] = c0 / max(width - 1, 1)
+        row[Scalar.BATTERY] = agent.battery / b_max
+        row[Scalar.CHARGING] = planner.mode == Mode.CHARGING
+        row[Scalar.AT_BASE] = pos == graph.base
+        row[Scalar.HOMING] = planner.mode == Mode.TRAVEL and planner.trip_kind != Trip.PATROL
         ev = estimate_requirement(
             world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, n_range, rng,
-            True, True,
+            distinct=True, restore=True,
         )  # fmt: skip
-        row[6] = _squash(m * ev / d_req) if d_req > 0.0 else 0.0
-        u_s, u_l = past_rates(recent[i], recent_count[i], t_s, recent.shape[1])
-        row[7] = importance(u_s, 0.0, u_l)
-        k = 8
+        row[Scalar.REQUIREMENT] = _squash(m * ev / d_req)  # 0 without a requirement (d_req = inf)
+        u_s, u_l = past_rates(fleet.recent[i], planner.recent_count, t_s, fleet.recent.shape[1])
+        row[Scalar.IMPORTANCE] = importance(u_s, 0.0, u_l)
+        k = N_SCALARS
         for dr in range(-radius, radius + 1):
             for dc in range(-radius, radius + 1):
                 r, c = r0 + dr, c0 + dc
@@ -159,7 +168,9 @@ def observe(
                 v = world.agents[j].position
                 dr, dc = graph.rc[v, 0] - r0, graph.rc[v, 1] - c0
                 if abs(dr) <= radius and abs(dc) <= radius:
-                    row[8 + cells + (dr + radius) * side + dc + radius] += 1.0 / max(n - 1, 1)
+                    row[N_SCALARS + cells + (dr + radius) * side + dc + radius] += 1.0 / max(
+                        n - 1, 1
+                    )
         k += 2 * cells
         for block in range(coarse_map.block_p.shape[0]):
             count = coarse_map.block_count[block]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from typing import Any
 
 import gymnasium
@@ -13,9 +14,11 @@ from pettingzoo import ParallelEnv
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
-from ccpp_env.envs.drivers import MoveDriver, Observer, StrategyDriver
+from ccpp_env.envs.copies import CopyBatch, EnvCopy, EnvStatic
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
+from ccpp_env.planning.codes import Action, Choice, Controller, Gain, Mode, Trip
+from ccpp_env.simulation import Episode, build_static, new_episode
 from ccpp_env.trial import resolve_map
 
 ACTION_MODES = ("move", "strategy")
@@ -165,15 +168,39 @@ class CCPPEnv(ParallelEnv):
         ticks = s["max_cycles"] if self.action_mode == "move" else s["max_ticks"]
         self.max_ticks: int = 2**62 if ticks is None else ticks
         self.graph = build_graph(self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base)
-        driver = MoveDriver if self.action_mode == "move" else StrategyDriver
+        moves = self.action_mode == "move"
+        self.n_actions = len(Action) if moves else len(Choice)
+        d_req = float(self.d_req) if self.d_req is not None else math.inf
+        self._static = EnvStatic(
+            sim=build_static(
+                self.graph, self.config, self.d_req,
+                controller=Controller.MOVES if moves else Controller.EXTERNAL,
+                sequential=s["sequential_decisions"],
+            ),
+            obs=ObsParams(
+                float(self.config.b_max), d_req, self.config.n_range, self.config.t_s,
+                s["obs_radius"],
+            ),
+        )  # fmt: skip
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
-        self._driver = driver(self.graph, self.config, float(self.d_req or 0.0), window_ticks)
-        if isinstance(self._driver, StrategyDriver):
-            self._driver.one_at_a_time = s["sequential_decisions"]
+        self._capacity = math.ceil(window_ticks / self.config.window) + 1
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_agents)]
         self.agents: list[str] = []
         self._obs_size = observation_size(s["obs_radius"], s["coarse_size"])
         self._rng: np.random.Generator | None = None
+        self._copy: EnvCopy | None = None
+        self._batch: CopyBatch | None = None
+        self._max_ticks = np.zeros(1, dtype=np.int64)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_batch"] = None  # numba's typed lists do not pickle; rebuilt from the copy
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        if self._copy is not None:
+            self._batch = CopyBatch(self._static, [self._copy])
 
     # ---------------------------------------------------------------- spaces
     @functools.cache  # noqa: B019 - one space object per agent, as PettingZoo asks
@@ -182,13 +209,13 @@ class CCPPEnv(ParallelEnv):
         box = gymnasium.spaces.Box(0.0, 1.0, (self._obs_size,), np.float32)
         if self._settings["flat_observation"]:
             return box
-        mask = gymnasium.spaces.Box(0, 1, (self._driver.n_actions,), np.int8)
+        mask = gymnasium.spaces.Box(0, 1, (self.n_actions,), np.int8)
         return gymnasium.spaces.Dict({"observation": box, "action_mask": mask})
 
     @functools.cache  # noqa: B019 - one space object per agent, as PettingZoo asks
     def action_space(self, agent: str) -> gymnasium.spaces.Space:
         """``Discrete(7)``, see the class docstring."""
-        return gymnasium.spaces.Discrete(self._driver.n_actions)
+        return gymnasium.spaces.Discrete(self.n_actions)
 
     @functools.cached_property
     def state_space(self) -> gymnasium.spaces.Box:
@@ -208,24 +235,23 @@ class CCPPEnv(ParallelEnv):
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
             self._obs_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
-        n, cfg, s = self.config.n_agents, self.config, self._settings
-        self._observer = Observer(
-            params=ObsParams(
-                float(cfg.b_max), float(self.d_req or 0.0), cfg.n_range, cfg.t_s, s["obs_radius"]
-            ),
-            coarse_map=init_coarse_map(self.graph, s["coarse_size"]),
-            rng=self._obs_rng,
+        n, static = self.config.n_agents, self._static
+        moves = self.action_mode == "move"
+        self._copy = EnvCopy(
+            episode=new_episode(static.sim, self.config, self._rng, self._capacity),
+            rng=self._rng,
+            obs_rng=self._rng if moves else self._obs_rng,  # move mode: one generator
+            coarse_map=init_coarse_map(self.graph, self._settings["coarse_size"]),
             observations=np.zeros((n, self._obs_size), dtype=np.float32),
-            masks=np.zeros((n, self._driver.n_actions), dtype=np.int8),
+            masks=np.zeros((n, self.n_actions), dtype=np.int8),
         )
+        self._batch = CopyBatch(static, [self._copy])
+        self._batch.start(0)
         self._windows_seen = 0
         self._steps = 0
         self._last_window: tuple[float | None, float | None] = (None, None)
-        self._driver.reset(self._rng)
-        self._driver.observe(self._observer)
         self.agents = self.possible_agents[:]
-        zeros = [0.0] * self.config.n_agents
-        infos = self._infos(self.tick, 0, [], zeros)
+        infos = self._infos(self.tick, 0, [], self._copy.episode.control.gains)
         return self._observations(), dict(zip(self.possible_agents, infos, strict=True))
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -233,15 +259,16 @@ class CCPPEnv(ParallelEnv):
 
         Agents missing from ``actions``, and actions out of range, count as action 0.
         """
-        assert self._rng is not None, "call reset() before step()"
+        assert self._batch is not None and self._copy is not None, "call reset() before step()"
         chosen = np.fromiter(
             (actions.get(agent, 0) for agent in self.possible_agents),
             dtype=np.int64,
             count=self.config.n_agents,
         )
-        chosen[(chosen < 0) | (chosen >= self._driver.n_actions)] = 0
-        gains, ticks = self._driver.step(chosen, self.ticks_left, self._observer)
-        reward, truncated, info = self.conclude_step(gains, ticks)
+        chosen[(chosen < 0) | (chosen >= self.n_actions)] = 0
+        self._max_ticks[0] = self.ticks_left
+        played = self._batch.step(chosen[None], self._max_ticks)
+        reward, truncated, info = self.conclude_step(self._copy.episode.control.gains, played[0])
         agents = self.possible_agents
         return (
             self._observations(),
@@ -254,14 +281,14 @@ class CCPPEnv(ParallelEnv):
     def conclude_step(
         self, gains: np.ndarray, ticks: int
     ) -> tuple[np.ndarray, bool, list[dict[str, Any]]]:
-        """The bookkeeping after the driver played a step: rewards, truncation, infos.
+        """The bookkeeping after the episode played a step: rewards, truncation, infos.
 
-        ``step`` calls it; so does the vector env, which steps the drivers of all its copies
-        in one compiled call (``ccpp_env.envs.batch``).
+        ``step`` calls it; so does the vector env, which steps the episodes of all its copies
+        in one compiled call (``ccpp_env.envs.copies``).
 
         Args:
-            gains: (n, 3) per robot the dirt vacuumed, the energy used and the excess
-                max(0, D_t / D_req - 1), summed over the ticks played.
+            gains: (n, N_GAINS) per robot, columns ``Gain``: the dirt vacuumed, the energy
+                used and the excess max(0, D_t / D_req - 1), summed over the ticks played.
             ticks: ticks the step played.
 
         Returns:
@@ -271,7 +298,7 @@ class CCPPEnv(ParallelEnv):
         rewards = self._rewards(gains)
         tick = self.tick
         truncated = tick >= self.max_ticks or self._steps >= self.max_cycles
-        infos = self._infos(tick, ticks, self._new_windows(), gains[:, 1].tolist())
+        infos = self._infos(tick, int(ticks), self._new_windows(), gains)
         if truncated:
             self.agents = []
         if self.render_mode == "human":
@@ -284,27 +311,46 @@ class CCPPEnv(ParallelEnv):
         return self.max_ticks - self.tick
 
     @property
-    def observer(self) -> Observer:
-        """Where the running episode's observations and masks are written."""
-        return self._observer
+    def copy(self) -> EnvCopy:
+        """The running episode with its observation and mask arrays (see ``EnvCopy``)."""
+        assert self._copy is not None, "call reset() first"
+        return self._copy
+
+    @property
+    def static(self) -> EnvStatic:
+        """The constants of the env's episodes (graph, planner and observation parameters)."""
+        return self._static
+
+    @property
+    def episode(self) -> Episode:
+        """The running episode's state (``ccpp_env.simulation.Episode``), read-only by contract."""
+        return self.copy.episode
 
     @property
     def tick(self) -> int:
         """Ticks played in this episode."""
-        return self._driver.tick
+        return int(self.episode.world.clock[0])
 
     @property
     def world(self) -> Any:
         """The world state of the running episode (positions, batteries, visit times)."""
-        return self._driver.world
+        return self.episode.world
 
     @property
-    def driver(self) -> Any:
-        """The running episode's full state (``ccpp_env.envs.drivers``), for scripted policies."""
-        return self._driver
+    def rng(self) -> np.random.Generator:
+        """The simulation's random generator (scripted policies may draw from it)."""
+        return self.copy.rng
+
+    def preset_target(self, agent: int, target: int) -> None:
+        """Hand robot ``agent``'s next strategy choice a target already chosen with it.
+
+        For scripted policies that, like the paper's agent, choose the target before testing
+        Wait on it (U_f needs it): going there then spends no second choice.
+        """
+        self.episode.control.presets[agent] = target
 
     def _new_windows(self) -> list[tuple[float, float]]:
-        metrics = self._driver.metrics
+        metrics = self.episode.metrics
         closed = int(metrics.window[0]["n_closed"])
         windows = [
             (float(metrics.D[k % len(metrics.D)]), float(metrics.C[k % len(metrics.C)]))
@@ -317,18 +363,18 @@ class CCPPEnv(ParallelEnv):
 
     def _rewards(self, gains: np.ndarray) -> np.ndarray:
         s = self._settings
-        reward = gains[:, 0].copy()
+        reward = gains[:, Gain.DIRT].copy()
         if s["reward"] in ("paper", "dirt_energy"):
-            reward -= s["energy_weight"] * gains[:, 1]
+            reward -= s["energy_weight"] * gains[:, Gain.ENERGY]
         if s["reward"] == "paper":
-            reward -= s["requirement_penalty"] * gains[:, 2]
+            reward -= s["requirement_penalty"] * gains[:, Gain.EXCESS]
         if s["team_reward"]:
             reward[:] = reward.mean()
         return reward
 
     def _observations(self) -> dict[str, Any]:
         # Rows of fresh arrays: what a caller keeps is never overwritten by a later step.
-        obs, masks = self._observer.observations.copy(), self._observer.masks.copy()
+        obs, masks = self.copy.observations.copy(), self.copy.masks.copy()
         if self._settings["flat_observation"]:
             return dict(zip(self.possible_agents, obs, strict=True))
         return {
@@ -337,24 +383,34 @@ class CCPPEnv(ParallelEnv):
         }
 
     def _infos(
-        self, tick: int, ticks: int, windows: list[tuple[float, float]], energy: list[float]
+        self, tick: int, ticks: int, windows: list[tuple[float, float]], gains: np.ndarray
     ) -> list[dict[str, Any]]:
-        forced = self._driver.forced().tolist()
+        planners = self.episode.fleet.planners
+        travel = planners["mode"] == Mode.TRAVEL
+        forced = (travel & (planners["trip_kind"] == Trip.HOME_BATTERY)).tolist()
+        if self.action_mode == "move":
+            deciding = (planners["mode"] == Mode.DECIDE).tolist()
+        else:
+            deciding = planners["awaiting"].tolist()
+        checkpoint = (planners["awaiting"] & planners["checkpoint"]).tolist()
+        charged = (planners["awaiting"] & planners["charged"]).tolist()
+        energy = gains[:, Gain.ENERGY].tolist()
         d, c = self._last_window
         common = {
             "tick": tick, "ticks": ticks, "window_closed": bool(windows), "windows": windows,
-            "D": d, "C": c, "dirt": int(self._driver.dirt.counters[REMAINING]),
+            "D": d, "C": c, "dirt": int(self.episode.dirt.counters[REMAINING]),
         }  # fmt: skip
         return [
-            {**common, "forced_return": forced[i], "energy": energy[i]}
-            for i in range(len(self.possible_agents))
-        ]
+            {**common, "forced_return": f, "energy": e, "deciding": de, "checkpoint": cp,
+             "charged": ch}
+            for f, e, de, cp, ch in zip(forced, energy, deciding, checkpoint, charged, strict=True)
+        ]  # fmt: skip
 
     def state(self) -> np.ndarray:
         """The global state (see the class docstring)."""
         grid, graph = self.grid_map, self.graph
         cells = np.zeros((2, grid.height, grid.width), dtype=np.float32)
-        amount = self._driver.dirt.amount.astype(np.float64)
+        amount = self.episode.dirt.amount.astype(np.float64)
         el = graph.p * (self.tick - self.world.t_visit)
         cells[0][graph.rc[:, 0], graph.rc[:, 1]] = amount / (1 + amount)
         cells[1][graph.rc[:, 0], graph.rc[:, 1]] = el / (1 + el)
@@ -377,7 +433,7 @@ class CCPPEnv(ParallelEnv):
             gymnasium.logger.warn("render() without a render_mode; pass render_mode=...")
             return None
         positions = self.world.agents["position"]
-        args = (self.grid_map.floor, self.graph.rc, self._driver.dirt.amount, self.grid_map.base)
+        args = (self.grid_map.floor, self.graph.rc, self.episode.dirt.amount, self.grid_map.base)
         if self.render_mode == "rgb_array":
             battery = self.world.agents["battery"] / self.config.b_max
             return rgb_frame(*args, positions, np.clip(battery, 0.0, 1.0))

@@ -11,12 +11,9 @@ import numpy as np
 
 from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
+from ccpp_env.planning.codes import PathRule
 from ccpp_env.planning.strategies import expected_dirt
 from ccpp_env.planning.ties import offer
-
-# Path rules (option ``path_rule``).
-GPG = 0  #: the dirtiest shortest-path neighbour (default)
-SHORTEST = 1  #: a uniformly random shortest-path neighbour (plain shortest paths)
 
 
 @inline_kernel
@@ -41,7 +38,7 @@ def next_step(
         u = graph.neighbours[pos, k]
         if u < 0 or distance(graph, u, target) != d_here - 1:
             continue
-        el = expected_dirt(graph.p[u], t, t_visit[u]) if rule == GPG else 0.0
+        el = expected_dirt(graph.p[u], t, t_visit[u]) if rule == PathRule.GPG else 0.0
         take, best, ties = offer(el, best, ties, rng)
         if take:
             choice = u
@@ -69,7 +66,7 @@ def planned_path_dirt(
             u = graph.neighbours[v, k]
             if u < 0 or distance(graph, u, target) != d_here - 1:
                 continue
-            el = expected_dirt(graph.p[u], t_c + step, t_visit[u]) if rule == GPG else 0.0
+            el = expected_dirt(graph.p[u], t_c + step, t_visit[u]) if rule == PathRule.GPG else 0.0
             if el > best:
                 choice, best = u, el
         v = choice

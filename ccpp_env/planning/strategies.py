@@ -13,13 +13,6 @@ from ccpp_env.core.visit_order import NONE, VisitOrder
 from ccpp_env.planning.neighbourhood import ClassRows, dirtiest_neighbour
 from ccpp_env.planning.ties import offer
 
-# Target decision strategies, in the order of the AMTDS Q-table.
-R = 0
-PGS = 1
-RS = 2
-BNPS = 3
-N_STRATEGIES = 4
-
 
 @inline_kernel
 def expected_dirt(p_v: float, t: int, t_visit_v: int) -> float:

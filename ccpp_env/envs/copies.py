@@ -1,0 +1,132 @@
+"""Copies of the env's episode, and the one compiled call that steps any number of them.
+
+A compiled call pays a price to take in its arguments: numba types a tuple of arrays by
+walking it in Python at every call (about 20 us for the few dozen state arrays of one
+copy, measured on map b), more than a tick of 20 robots costs. A numba typed list is typed by
+a tag instead, so ``CopyBatch`` keeps the constants and every copy in typed lists and
+``step_copies`` steps them all in one call: the env steps a batch of one, the vector env a
+batch of K. The lists hold the same arrays as the ``EnvCopy`` tuples of the envs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from numba.typed import List
+
+from ccpp_env.core.jit import kernel
+from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
+from ccpp_env.planning.codes import NO_CHOICE, Controller
+from ccpp_env.planning.decisions import fill_choice_masks
+from ccpp_env.planning.moves import fill_move_masks
+from ccpp_env.simulation import Episode, Static, advance
+
+
+class EnvStatic(NamedTuple):
+    """The constants of the env's episodes: the simulation's and the observation's."""
+
+    sim: Static
+    obs: ObsParams
+
+
+class EnvCopy(NamedTuple):
+    """One running episode of the env and what its robots observe.
+
+    Attributes:
+        episode: the simulation state.
+        rng: the simulation's random generator.
+        obs_rng: the generator of the observation's sample of eq. (9) (in strategy mode not
+            the simulation's, so that watching never changes the run).
+        coarse_map: the running sums of the coarse EL map.
+        observations: (n, k) float32, written by every step.
+        masks: (n, n_actions) int8, written by every step.
+    """
+
+    episode: Episode
+    rng: np.random.Generator
+    obs_rng: np.random.Generator
+    coarse_map: CoarseMap
+    observations: np.ndarray
+    masks: np.ndarray
+
+
+@kernel
+def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
+    """Masks and observations of the copy's current state."""
+    sim, episode = static.sim, copy.episode
+    graph, world, fleet = sim.graph, episode.world, episode.fleet
+    if sim.params.controller == Controller.MOVES:
+        fill_move_masks(graph, world, fleet, sim.battery, copy.masks)
+    else:
+        fill_choice_masks(world, fleet, graph.base, sim.battery.b_max, copy.masks)
+    observe(graph, world, fleet, static.obs, copy.coarse_map, copy.obs_rng, copy.observations,
+            one_tick)  # fmt: skip
+
+
+@kernel
+def start_copy(statics: Sequence[EnvStatic], copies: Sequence[EnvCopy], k: int) -> None:
+    """Copy k at tick 0: in strategy mode play on to the first decisions; observe."""
+    static, copy = statics[0], copies[k]
+    if static.sim.params.controller != Controller.MOVES:
+        advance(static.sim, copy.episode, copy.rng, 1)  # every robot decides at tick 1
+    observe_copy(static, copy, False)
+
+
+@kernel
+def step_copies(
+    statics: Sequence[EnvStatic],
+    copies: Sequence[EnvCopy],
+    actions: np.ndarray,
+    max_ticks: np.ndarray,
+    played: np.ndarray,
+) -> None:
+    """Step every copy k with ``actions[k]`` (n,), then observe it.
+
+    In move mode a step is one tick; in strategy mode the awaiting robots take their
+    choices and the copy plays on to the next decision, at most ``max_ticks[k]`` ticks.
+    ``played[k]`` gets the ticks played and each copy's ``control.gains`` their gains.
+    """
+    static = statics[0]
+    moves = static.sim.params.controller == Controller.MOVES
+    for k in range(len(copies)):
+        copy = copies[k]
+        control, planners = copy.episode.control, copy.episode.fleet.planners
+        for i in range(planners.shape[0]):
+            control.choices[i] = actions[k, i] if moves or planners[i].awaiting else NO_CHOICE
+        control.gains[:] = 0.0
+        ticks = min(1, max_ticks[k]) if moves else max_ticks[k]
+        played[k] = advance(static.sim, copy.episode, copy.rng, ticks)[0]
+        observe_copy(static, copy, moves)
+
+
+class CopyBatch:
+    """K copies of one env's episode (one map, one config, one mode), stepped together.
+
+    Args:
+        static: the constants of every copy.
+        copies: the K copies.
+    """
+
+    def __init__(self, static: EnvStatic, copies: Sequence[EnvCopy]) -> None:
+        self._statics = List([static])
+        self._copies = List(copies)
+        self._played = np.zeros(len(copies), dtype=np.int64)
+
+    def replace(self, k: int, copy: EnvCopy) -> None:
+        """Take in copy k's new episode."""
+        self._copies[k] = copy
+
+    def start(self, k: int) -> None:
+        """Bring copy k from tick 0 to its first observation."""
+        start_copy(self._statics, self._copies, k)
+
+    def step(self, actions: np.ndarray, max_ticks: np.ndarray) -> np.ndarray:
+        """Step every copy: ``actions`` (K, n) in range, ``max_ticks`` (K,) ticks allowed.
+
+        Returns:
+            The ticks each copy played (K,), an array reused by the next call.
+        """
+        step_copies(self._statics, self._copies, actions, max_ticks, self._played)
+        return self._played

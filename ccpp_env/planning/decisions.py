@@ -1,0 +1,254 @@
+"""The paper's agent's decisions: target choice, the energy-saving test, trips and rests.
+
+``plan_fleet`` (``ccpp_env.planning.controller``) calls these for the scripted controllers
+and for choices taken outside (``Controller.EXTERNAL``); ``baselines.policies`` calls
+``choose_target`` and ``wants_to_save`` to decide like the scripted agent through the env.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ccpp_env.core.graph import Graph
+from ccpp_env.core.jit import inline_kernel, kernel
+from ccpp_env.core.visit_order import VisitOrder
+from ccpp_env.core.world import World
+from ccpp_env.planning.codes import (
+    CHOICE_OF_STRATEGY,
+    NO_CHOICE,
+    Check,
+    Choice,
+    Controller,
+    Mode,
+    Stat,
+    Strategy,
+    Trip,
+)
+from ccpp_env.planning.energy_saving import (
+    action_probability,
+    estimate_requirement,
+    importance,
+    past_rates,
+    requirement_met,
+)
+from ccpp_env.planning.fleet import Control, Fleet, PlanParams
+from ccpp_env.planning.meta import trip_reward, update_q
+from ccpp_env.planning.neighbourhood import ClassRows
+from ccpp_env.planning.paths import can_reach, planned_path_dirt
+from ccpp_env.planning.strategies import (
+    target_bnps,
+    target_pgs,
+    target_random,
+    target_repulsive,
+)
+
+
+@inline_kernel
+def choose_target(
+    strategy: int,
+    i: int,
+    t: int,
+    graph: Graph,
+    rows: ClassRows,
+    agents: np.ndarray,
+    t_visit: np.ndarray,
+    order: VisitOrder,
+    planner: np.record,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> int:
+    """Run target decision strategy ``strategy`` (a ``Strategy``) for agent i.
+
+    Args:
+        strategy: R, PGS, RS or BNPS.
+        i: the agent.
+        t: the decision time: EL is EL_t (the planners call it with t - 1 for tick t).
+        graph: the graph.
+        rows: the graph's nodes by class and row (for BNPS).
+        agents: ``World.agents``.
+        t_visit: ``World.t_visit``.
+        order: the visit order.
+        planner: agent i's ``PLANNER_DTYPE`` record (BNPS learns its ``theta``).
+        params: the planner parameters.
+        rng: the random generator.
+    """
+    pos = agents[i].position
+    if strategy == Strategy.R:
+        return target_random(graph, pos, rng)
+    if strategy == Strategy.PGS:
+        return target_pgs(order, t_visit, t, pos, params.n_g, rng)
+    if strategy == Strategy.BNPS:
+        target, planner.theta = target_bnps(
+            graph, rows, order, t_visit, t, pos, planner.theta, params.n_g,
+            params.bnps_alpha, params.d_th, rng, learn_zero=params.bnps_learn_zero,
+        )  # fmt: skip
+        return target
+    return target_repulsive(
+        graph, agents, i, params.n_rep, farthest=params.rs_farthest,
+        include_self=params.rs_include_self, rng=rng, distinct=params.rs_distinct,
+    )  # fmt: skip
+
+
+@kernel
+def wants_to_save(
+    i: int,
+    t: int,
+    target: int,
+    graph: Graph,
+    world: World,
+    fleet: Fleet,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> bool:
+    """Requirement estimation, then self-contribution: take an energy-saving action?
+
+    False before agent i has visited ``min_visited`` distinct nodes or when the requirement
+    is estimated unmet (eq. 9); otherwise True with probability P_act (eqs. 10-13), where U_f
+    is measured along the path to ``target``, the next target already chosen.
+    """
+    agent = world.agents[i]
+    if agent.n_visited < params.min_visited:
+        return False
+    ev = estimate_requirement(
+        world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, params.n_range, rng,
+        distinct=params.estimate_distinct,
+    )  # fmt: skip
+    if not requirement_met(ev, graph.p.shape[0], params.d_req, params.scale_to_total):
+        return False
+    u_s, u_l = past_rates(fleet.recent[i], fleet.planners[i].recent_count, params.t_s, params.t_l)
+    u_f = planned_path_dirt(graph, world.t_visit, t, agent.position, target, params.path_rule)
+    return rng.random() < action_probability(importance(u_s, u_f, u_l))
+
+
+@inline_kernel
+def start_rest(
+    planner: np.record, stats: np.ndarray, i: int, kind: int, length: int, params: PlanParams
+) -> bool:
+    """Begin a rest (``Check.WAIT`` or ``Check.DOCK``) of ``length`` ticks, this one included.
+
+    Returns False, and rests not, when ``max_rest`` forbids it.
+    """
+    if params.max_rest >= 0:
+        length = min(length, params.max_rest - planner.rest_run)
+        if length <= 0:
+            return False
+    planner.mode = Mode.RESTING
+    planner.rest_kind = kind
+    planner.rest_left = length - 1
+    planner.rest_run += 1
+    stats[i, Stat.REST_TICKS] += 1
+    stats[i, Stat.WAITS if kind == Check.WAIT else Stat.DOCKS] += 1
+    return True
+
+
+@inline_kernel
+def finish_trip(planner: np.record, q: np.ndarray, params: PlanParams) -> None:
+    """Arrival at v_tar: update Q(s) of the strategy that chose it (eqs. 14-15)."""
+    if not Controller.AMTDS <= params.controller <= Controller.AMTDS_ESC:
+        return
+    if planner.trip_strategy < 0:
+        return
+    if planner.trip_kind != Trip.PATROL and not params.update_on_forced:
+        return
+    u = trip_reward(
+        planner.trip_dirt, planner.trip_energy, planner.trip_len,
+        energy_aware=params.controller == Controller.AMTDS_ESC,
+    )  # fmt: skip
+    if not np.isnan(u):
+        update_q(q, planner.trip_strategy, u, params.q_alpha)
+
+
+@inline_kernel
+def start_trip(
+    planner: np.record, fleet: Fleet, i: int, target: int, strategy: int, kind: int
+) -> None:
+    """Begin a trip and count it: a strategy's trip, a forced trip home, or a Return."""
+    planner.mode = Mode.TRAVEL
+    planner.target = target
+    planner.trip_kind = kind
+    planner.trip_strategy = strategy if kind == Trip.PATROL else -1
+    planner.trip_len = 0
+    planner.trip_dirt = 0
+    planner.trip_energy = 0.0
+    planner.charged = False
+    if kind == Trip.PATROL:
+        fleet.stats[i, Stat.TRIPS] += 1
+        fleet.selections[i, strategy] += 1
+    else:
+        fleet.stats[i, Stat.FORCED_HOME if kind == Trip.HOME_BATTERY else Stat.RETURNS] += 1
+
+
+@inline_kernel
+def external_target(
+    choice: int,
+    preset: int,
+    i: int,
+    now: int,
+    graph: Graph,
+    rows: ClassRows,
+    world: World,
+    order: VisitOrder,
+    fleet: Fleet,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> tuple[int, int, int]:
+    """(strategy, target, ``Trip``) for an external choice of R/PGS/RS/BNPS or RETURN.
+
+    A ``preset`` target (>= 0) is one the caller already chose with this strategy (to test
+    Wait on it first, as the paper's agent does); else the strategy chooses now.
+    """
+    agent, planner = world.agents[i], fleet.planners[i]
+    if choice == Choice.RETURN:
+        return -1, graph.base, Trip.HOME_RETURN
+    strategy = choice - CHOICE_OF_STRATEGY
+    target = preset
+    if target < 0:
+        target = choose_target(
+            strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params,
+            rng,
+        )  # fmt: skip
+    if not can_reach(graph, agent.battery, params.b_cons, agent.position, target):
+        return strategy, graph.base, Trip.HOME_BATTERY
+    return strategy, target, Trip.PATROL
+
+
+@inline_kernel
+def take_choice(planner: np.record, i: int, control: Control, checkpoint: bool) -> tuple[int, int]:
+    """Agent i's external choice and preset target, or NO_CHOICE after marking it awaiting."""
+    choice, preset = control.choices[i], control.presets[i]
+    if choice == NO_CHOICE:
+        planner.awaiting, planner.checkpoint = True, checkpoint
+        control.planned[i] = False
+        return NO_CHOICE, -1
+    control.choices[i], control.presets[i] = NO_CHOICE, -1
+    planner.awaiting = False
+    return choice, preset
+
+
+@inline_kernel
+def is_strategy_choice(choice: int) -> bool:
+    """Whether ``choice`` names a target decision strategy (R, PGS, RS or BNPS)."""
+    return Choice.R <= choice <= Choice.BNPS
+
+
+@kernel
+def fill_choice_masks(
+    world: World, fleet: Fleet, base: int, b_max: float, masks: np.ndarray
+) -> None:
+    """Legal ``Choice`` (1) per agent into ``masks`` (n, len(Choice)) int8.
+
+    Robots not awaiting a choice may only NOOP; at a checkpoint NOOP keeps the trip, WAIT is
+    legal only at the base and outside checkpoints, RETURN unless at the base and full.
+    """
+    masks[:] = 0
+    for i in range(world.agents.shape[0]):
+        planner, agent = fleet.planners[i], world.agents[i]
+        at_base = agent.position == base
+        if not planner.awaiting:
+            masks[i, Choice.NOOP] = 1
+            continue
+        masks[i, Choice.NOOP] = planner.checkpoint  # at a checkpoint: keep going
+        for choice in range(Choice.R, Choice.BNPS + 1):
+            masks[i, choice] = 1
+        masks[i, Choice.RETURN] = not at_base or agent.battery < b_max
+        masks[i, Choice.WAIT] = at_base and not planner.checkpoint

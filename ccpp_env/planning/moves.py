@@ -1,0 +1,102 @@
+"""Move-level control (``Controller.MOVES``): one ``Action`` per robot and tick from outside.
+
+STAY cleans the node for free, NORTH/SOUTH/WEST/EAST cross one edge (B_cons), RETURN lets the
+planner drive the robot home along a GPG path and charge it to full, WAIT rests at the base
+this tick (no cleaning, no energy). A robot cannot strand itself: a move is legal only if
+the battery left after it still reaches the base, and when the battery just suffices
+(b <= B_cons d(v, v_base)) the planner takes the robot home itself, a trip home forced by
+the battery (``Trip.HOME_BATTERY``). A free robot is in ``Mode.DECIDE``; on its way home it
+travels (``Mode.TRAVEL``) and then charges (``Mode.CHARGING``), as the scripted agents do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ccpp_env.core.graph import Graph, distance
+from ccpp_env.core.jit import inline_kernel, kernel
+from ccpp_env.core.world import Act, Battery, World
+from ccpp_env.planning.codes import FIRST_MOVE, Action, Mode, Stat, Trip
+from ccpp_env.planning.fleet import Control, Fleet, PlanParams
+from ccpp_env.planning.paths import next_step
+
+
+@inline_kernel
+def _move_is_safe(graph: Graph, battery: float, b_cons: float, u: int) -> bool:
+    return battery - b_cons >= b_cons * distance(graph, u, graph.base)
+
+
+@inline_kernel
+def _go_home(planner: np.record, fleet: Fleet, i: int, base: int, kind: int) -> None:
+    planner.mode = Mode.TRAVEL
+    planner.target = base
+    planner.trip_kind = kind
+    planner.trip_strategy = -1
+    planner.trip_len = 0
+    planner.trip_dirt = 0
+    planner.trip_energy = 0.0
+    fleet.stats[i, Stat.FORCED_HOME if kind == Trip.HOME_BATTERY else Stat.RETURNS] += 1
+
+
+@inline_kernel
+def plan_move(
+    i: int,
+    now: int,
+    graph: Graph,
+    world: World,
+    fleet: Fleet,
+    control: Control,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> None:
+    """Plan agent i's tick from its ``Action`` in ``control.choices``; illegal ones STAY."""
+    agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
+    pos, base = agent.position, graph.base
+    control.kinds[i], control.nodes[i] = Act.MOVE, pos
+    if planner.mode == Mode.DECIDE:
+        if pos != base and agent.battery <= params.b_cons * distance(graph, pos, base):
+            _go_home(planner, fleet, i, base, Trip.HOME_BATTERY)
+        elif action == Action.RETURN:
+            if pos != base:
+                _go_home(planner, fleet, i, base, Trip.HOME_RETURN)
+            else:
+                planner.mode = Mode.CHARGING
+    if planner.mode == Mode.TRAVEL and pos == base:
+        planner.mode = Mode.CHARGING
+    if planner.mode == Mode.CHARGING:
+        if agent.battery < params.b_max:
+            control.kinds[i] = Act.CHARGE
+            return
+        fleet.stats[i, Stat.CHARGES] += 1
+        planner.moved_since_charge = 0
+        planner.mode = Mode.DECIDE  # full: the policy drives again from the next tick
+        return
+    if planner.mode == Mode.TRAVEL:
+        control.nodes[i] = next_step(graph, world.t_visit, now, pos, base, params.path_rule, rng)
+        return
+    if Action.NORTH <= action <= Action.EAST:
+        u = graph.neighbours[pos, action - FIRST_MOVE]
+        if u >= 0 and _move_is_safe(graph, agent.battery, params.b_cons, u):
+            control.nodes[i] = u
+    elif action == Action.WAIT and pos == base:
+        control.kinds[i] = Act.REST
+
+
+@kernel
+def fill_move_masks(
+    graph: Graph, world: World, fleet: Fleet, battery: Battery, masks: np.ndarray
+) -> None:
+    """Write each agent's legal ``Action`` (1) into ``masks`` (n, len(Action)) int8."""
+    masks[:] = 0
+    for i in range(world.agents.shape[0]):
+        agent = world.agents[i]
+        masks[i, Action.STAY] = 1  # always legal, and the only action while the planner drives
+        if fleet.planners[i].mode != Mode.DECIDE:
+            continue
+        pos = agent.position
+        for k in range(4):
+            u = graph.neighbours[pos, k]
+            if u >= 0 and _move_is_safe(graph, agent.battery, battery.b_cons, u):
+                masks[i, FIRST_MOVE + k] = 1
+        masks[i, Action.RETURN] = pos != graph.base or agent.battery < battery.b_max
+        masks[i, Action.WAIT] = pos == graph.base
