@@ -136,6 +136,7 @@ def advance(
     """
     graph, rows, params, battery = borrow(static)
     world, dirt, order, fleet, metrics, control = borrow(episode)
+    rng = borrow(rng)
     played = 0
     while True:
         t = world.clock[0] + 1

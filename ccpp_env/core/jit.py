@@ -74,9 +74,11 @@ def borrow(value: T) -> T:
     Every array handed to a compiled call costs a pair of atomic reference-count updates in
     numba, which the optimiser cannot remove across calls: with the state split into a few
     dozen arrays that is most of the time of a tick. A compiled entry point that owns its
-    arguments for the whole call (``run_ticks``) borrows them once: the borrowed arrays share
+    arguments for the whole call (``advance``) borrows them once: the borrowed arrays share
     data, shape and strides but carry no memory-manager pointer, so the updates become null
-    checks. Borrowed arrays must not outlive the call, so never return or store them.
+    checks. A ``np.random.Generator`` is borrowed the same way (its draws go to the same bit
+    generator): it is handed to a function per agent and tick. Borrowed values must not
+    outlive the call, so never return or store them.
     """
     return value
 
@@ -89,6 +91,14 @@ def _unmanaged(context: Any, builder: Any, ty: types.Type, value: Any) -> Any:
         target.parent = cgutils.get_null_value(target.parent.type)
         for name in ("nitems", "itemsize", "data", "shape", "strides"):
             setattr(target, name, getattr(source, name))
+        return target._getvalue()
+    if isinstance(ty, types.NumPyRandomGeneratorType):
+        # The generator's state lives in its bit generator; only the meminfo is counted.
+        source = cgutils.create_struct_proxy(ty)(context, builder, value=value)
+        target = cgutils.create_struct_proxy(ty)(context, builder)
+        target.bit_generator = source.bit_generator
+        target.meminfo = cgutils.get_null_value(target.meminfo.type)
+        target.parent = cgutils.get_null_value(target.parent.type)
         return target._getvalue()
     if isinstance(ty, types.BaseTuple):
         members = list(cast(Iterable[types.Type], ty))  # a tuple type iterates its members

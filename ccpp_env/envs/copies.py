@@ -11,6 +11,7 @@ batch of K. The lists hold the same arrays as the ``EnvCopy`` tuples of the envs
 from __future__ import annotations
 
 from collections.abc import Sequence
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -18,10 +19,22 @@ from numba.typed import List
 
 from ccpp_env.core.jit import kernel
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
-from ccpp_env.planning.codes import NO_CHOICE, Controller
+from ccpp_env.planning.codes import NO_CHOICE, Controller, Mode, Trip
 from ccpp_env.planning.decisions import fill_choice_masks
 from ccpp_env.planning.moves import fill_move_masks
 from ccpp_env.simulation import Episode, Static, advance
+
+
+class Flag(IntEnum):
+    """Columns of ``EnvCopy.flags``: what each robot's info says about it."""
+
+    FORCED_RETURN = 0  #: on a trip home forced by the battery check
+    DECIDING = 1  #: its action is taken this step (strategy: it awaits a choice)
+    CHECKPOINT = 2  #: the choice awaited is a Return check
+    CHARGED = 3  #: the decision awaited follows a full charge (the Wait check's cue)
+
+
+N_FLAGS = len(Flag)
 
 
 class EnvStatic(NamedTuple):
@@ -42,6 +55,7 @@ class EnvCopy(NamedTuple):
         coarse_map: the running sums of the coarse EL map.
         observations: (n, k) float32, written by every step.
         masks: (n, n_actions) int8, written by every step.
+        flags: (n, N_FLAGS) bool, columns ``Flag``, written by every step.
     """
 
     episode: Episode
@@ -50,17 +64,26 @@ class EnvCopy(NamedTuple):
     coarse_map: CoarseMap
     observations: np.ndarray
     masks: np.ndarray
+    flags: np.ndarray
 
 
 @kernel
 def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
-    """Masks and observations of the copy's current state."""
+    """Masks, flags and observations of the copy's current state."""
     sim, episode = static.sim, copy.episode
     graph, world, fleet = sim.graph, episode.world, episode.fleet
-    if sim.params.controller == Controller.MOVES:
+    moves = sim.params.controller == Controller.MOVES
+    if moves:
         fill_move_masks(graph, world, fleet, sim.battery, copy.masks)
     else:
         fill_choice_masks(world, fleet, graph.base, sim.battery.b_max, copy.masks)
+    for i in range(fleet.planners.shape[0]):
+        planner, flags = fleet.planners[i], copy.flags[i]
+        travel = planner.mode == Mode.TRAVEL
+        flags[Flag.FORCED_RETURN] = travel and planner.trip_kind == Trip.HOME_BATTERY
+        flags[Flag.DECIDING] = planner.mode == Mode.DECIDE if moves else planner.awaiting
+        flags[Flag.CHECKPOINT] = planner.awaiting and planner.checkpoint
+        flags[Flag.CHARGED] = planner.awaiting and planner.charged
     observe(graph, world, fleet, static.obs, copy.coarse_map, copy.obs_rng, copy.observations,
             one_tick)  # fmt: skip
 

@@ -14,10 +14,10 @@ from pettingzoo import ParallelEnv
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
-from ccpp_env.envs.copies import CopyBatch, EnvCopy, EnvStatic
+from ccpp_env.envs.copies import N_FLAGS, CopyBatch, EnvCopy, EnvStatic
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
-from ccpp_env.planning.codes import Action, Choice, Controller, Gain, Mode, Trip
+from ccpp_env.planning.codes import Action, Choice, Controller, Gain
 from ccpp_env.simulation import Episode, build_static, new_episode
 from ccpp_env.trial import resolve_map
 
@@ -244,6 +244,7 @@ class CCPPEnv(ParallelEnv):
             coarse_map=init_coarse_map(self.graph, self._settings["coarse_size"]),
             observations=np.zeros((n, self._obs_size), dtype=np.float32),
             masks=np.zeros((n, self.n_actions), dtype=np.int8),
+            flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
         )
         self._batch = CopyBatch(static, [self._copy])
         self._batch.start(0)
@@ -378,33 +379,31 @@ class CCPPEnv(ParallelEnv):
         if self._settings["flat_observation"]:
             return dict(zip(self.possible_agents, obs, strict=True))
         return {
-            a: {"observation": obs[i], "action_mask": masks[i]}
-            for i, a in enumerate(self.possible_agents)
+            a: {"observation": o, "action_mask": m}
+            for a, o, m in zip(self.possible_agents, obs, masks, strict=True)
         }
 
     def _infos(
         self, tick: int, ticks: int, windows: list[tuple[float, float]], gains: np.ndarray
     ) -> list[dict[str, Any]]:
-        planners = self.episode.fleet.planners
-        travel = planners["mode"] == Mode.TRAVEL
-        forced = (travel & (planners["trip_kind"] == Trip.HOME_BATTERY)).tolist()
-        if self.action_mode == "move":
-            deciding = (planners["mode"] == Mode.DECIDE).tolist()
-        else:
-            deciding = planners["awaiting"].tolist()
-        checkpoint = (planners["awaiting"] & planners["checkpoint"]).tolist()
-        charged = (planners["awaiting"] & planners["charged"]).tolist()
-        energy = gains[:, Gain.ENERGY].tolist()
         d, c = self._last_window
         common = {
             "tick": tick, "ticks": ticks, "window_closed": bool(windows), "windows": windows,
             "D": d, "C": c, "dirt": int(self.episode.dirt.counters[REMAINING]),
         }  # fmt: skip
-        return [
-            {**common, "forced_return": f, "energy": e, "deciding": de, "checkpoint": cp,
-             "charged": ch}
-            for f, e, de, cp, ch in zip(forced, energy, deciding, checkpoint, charged, strict=True)
-        ]  # fmt: skip
+        infos = []
+        energy = gains[:, Gain.ENERGY].tolist()
+        for (forced, deciding, checkpoint, charged), used in zip(
+            self.copy.flags.tolist(), energy, strict=True
+        ):
+            info = common.copy()  # a dict per robot: a caller may change its own
+            info["forced_return"] = forced
+            info["energy"] = used
+            info["deciding"] = deciding
+            info["checkpoint"] = checkpoint
+            info["charged"] = charged
+            infos.append(info)
+        return infos
 
     def state(self) -> np.ndarray:
         """The global state (see the class docstring)."""

@@ -31,7 +31,7 @@ from ccpp_env.planning.decisions import (
 )
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.meta import select_strategy
-from ccpp_env.planning.moves import plan_move
+from ccpp_env.planning.moves import plan_moves
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.paths import can_reach, next_step
 
@@ -51,13 +51,9 @@ def _charge(planner: np.record, control: Control, i: int) -> int:
     return Phase.PLANNED
 
 
-@inline_kernel
-def _finish_charging(
-    i: int, agent: np.record, planner: np.record, fleet: Fleet, control: Control, params: PlanParams
-) -> int:
-    """Charge on (eq. 4) until full; then the docking rest of a Return, or the Wait check."""
-    if agent.battery < params.b_max:
-        return _charge(planner, control, i)
+@kernel
+def _finish_charging(i: int, planner: np.record, fleet: Fleet, params: PlanParams) -> int:
+    """Full (eq. 4): the docking rest of a Return, or the Wait check at the next decision."""
     fleet.stats[i, Stat.CHARGES] += 1
     planner.moved_since_charge = 0
     planner.next_check = params.t_check
@@ -73,21 +69,16 @@ def _finish_charging(
     return Phase.ON
 
 
-@inline_kernel
-def _finish_resting(i: int, planner: np.record, fleet: Fleet, params: PlanParams) -> int:
-    """Rest on (no cleaning, no energy); at the end the rest's check is due again."""
-    if planner.rest_left > 0:
-        planner.rest_left -= 1
-        planner.rest_run += 1
-        fleet.stats[i, Stat.REST_TICKS] += 1
-        return Phase.PLANNED
+@kernel
+def _finish_resting(planner: np.record, params: PlanParams) -> int:
+    """The rest is over: its check is due again at the decision."""
     external = params.controller == Controller.EXTERNAL
     planner.pending = Check.NONE if external else planner.rest_kind
     planner.mode = Mode.DECIDE
     return Phase.ON
 
 
-@inline_kernel
+@kernel
 def _arrive(i: int, planner: np.record, fleet: Fleet, control: Control, params: PlanParams) -> int:
     """At v_tar: the Q update (eqs. 14-15); a trip home ends in charging."""
     finish_trip(planner, fleet.q[i], params)
@@ -98,7 +89,7 @@ def _arrive(i: int, planner: np.record, fleet: Fleet, control: Control, params: 
     return Phase.ON
 
 
-@kernel
+@inline_kernel
 def _decide(
     i: int,
     now: int,
@@ -164,7 +155,7 @@ def _decide(
 
 
 @kernel
-def _travel(
+def _checkpoint(
     i: int,
     now: int,
     graph: Graph,
@@ -176,80 +167,34 @@ def _travel(
     params: PlanParams,
     rng: np.random.Generator,
 ) -> int:
-    """The Return check every T_check ticks of moving (Sec. 4.3.1), then one GPG step."""
+    """The Return check after every T_check ticks of moving (Sec. 4.3.1)."""
     agent, planner = world.agents[i], fleet.planners[i]
-    pos = agent.position
     external = params.controller == Controller.EXTERNAL
-    if (
-        params.use_return
-        and planner.trip_kind == Trip.PATROL
-        and planner.moved_since_charge >= planner.next_check
+    low = agent.battery < params.k_return * params.b_max
+    choice, preset = NO_CHOICE, -1
+    if external and low:
+        choice, preset = take_choice(planner, i, control, checkpoint=True)
+        if choice == NO_CHOICE:
+            return Phase.AWAITING
+    while planner.next_check <= planner.moved_since_charge:
+        planner.next_check += params.t_check
+    if external and low and (is_strategy_choice(choice) or choice == Choice.RETURN):
+        strategy, target, kind = external_target(
+            choice, preset, i, now, graph, rows, world, order, fleet, params, rng
+        )
+        start_trip(planner, fleet, i, target, strategy, kind)
+    elif (
+        not external
+        and low
+        and wants_to_save(i, now, planner.target, graph, world, fleet, params, rng)
     ):
-        low = agent.battery < params.k_return * params.b_max
-        choice, preset = NO_CHOICE, -1
-        if external and low:
-            choice, preset = take_choice(planner, i, control, checkpoint=True)
-            if choice == NO_CHOICE:
-                return Phase.AWAITING
-        while planner.next_check <= planner.moved_since_charge:
-            planner.next_check += params.t_check
-        if external and low and (is_strategy_choice(choice) or choice == Choice.RETURN):
-            strategy, target, kind = external_target(
-                choice, preset, i, now, graph, rows, world, order, fleet, params, rng
-            )
-            start_trip(planner, fleet, i, target, strategy, kind)
-        elif (
-            not external
-            and low
-            and wants_to_save(i, now, planner.target, graph, world, fleet, params, rng)
-        ):
-            fleet.stats[i, Stat.RETURNS] += 1
-            planner.target = graph.base
-            planner.trip_kind = Trip.HOME_RETURN
-        if planner.target == pos:  # a Return from the base itself: charge now
-            planner.dock_after_charge = planner.trip_kind == Trip.HOME_RETURN and params.dock
-            return _charge(planner, control, i)
-    control.kinds[i] = Act.MOVE
-    control.nodes[i] = next_step(
-        graph, world.t_visit, now, pos, planner.target, params.path_rule, rng
-    )
-    return Phase.PLANNED
-
-
-@kernel
-def _plan_agent(
-    i: int,
-    now: int,
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    order: VisitOrder,
-    fleet: Fleet,
-    control: Control,
-    params: PlanParams,
-    rng: np.random.Generator,
-) -> int:
-    """Agent i's plan for the tick: its phases in order, until one sets its action."""
-    agent, planner = world.agents[i], fleet.planners[i]
-    control.kinds[i], control.nodes[i] = Act.REST, agent.position
-    control.planned[i] = True
-    if planner.mode == Mode.CHARGING:
-        phase = _finish_charging(i, agent, planner, fleet, control, params)
-        if phase != Phase.ON:
-            return phase
-    if planner.mode == Mode.RESTING:
-        phase = _finish_resting(i, planner, fleet, params)
-        if phase != Phase.ON:
-            return phase
-    if planner.mode == Mode.TRAVEL and agent.position == planner.target:
-        phase = _arrive(i, planner, fleet, control, params)
-        if phase != Phase.ON:
-            return phase
-    if planner.mode == Mode.DECIDE:
-        phase = _decide(i, now, graph, rows, world, order, fleet, control, params, rng)
-        if phase != Phase.ON:
-            return phase
-    return _travel(i, now, graph, rows, world, order, fleet, control, params, rng)
+        fleet.stats[i, Stat.RETURNS] += 1
+        planner.target = graph.base
+        planner.trip_kind = Trip.HOME_RETURN
+    if planner.target == agent.position:  # a Return from the base itself: charge now
+        planner.dock_after_charge = planner.trip_kind == Trip.HOME_RETURN and params.dock
+        return _charge(planner, control, i)
+    return Phase.ON
 
 
 @kernel
@@ -268,6 +213,9 @@ def plan_fleet(
 
     All agents plan before any moves, at time t - 1: from the state at the end of tick t - 1,
     with EL_{t-1} (so at the first decisions, time 0, every EL is 0; option ``el_time``).
+    Each agent's phases run in order until one sets its action: finish charging, finish
+    resting, arrive, decide, the Return check, one GPG step. The common case, a robot on
+    its way, runs in this loop; the phases are called only when due.
 
     ``Controller.MOVES`` plans each robot from its ``Action`` in ``control.choices``
     (``ccpp_env.planning.moves``). With ``Controller.EXTERNAL`` the decisions and the Return
@@ -283,19 +231,49 @@ def plan_fleet(
         The number of agents awaiting a choice (0: every agent is planned for tick t).
     """
     now = t - params.el_lag  # the decision time: t - 1 by default
+    if params.controller == Controller.MOVES:
+        plan_moves(now, graph, world, fleet, control, params, rng)
+        return 0
     n_awaiting = 0
     for i in range(world.agents.shape[0]):
         if control.planned[i]:
             continue
-        if params.controller == Controller.MOVES:
-            control.planned[i] = True
-            plan_move(i, now, graph, world, fleet, control, params, rng)
+        agent, planner = world.agents[i], fleet.planners[i]
+        control.kinds[i], control.nodes[i] = Act.REST, agent.position
+        control.planned[i] = True
+        if planner.mode == Mode.CHARGING and agent.battery < params.b_max:
+            control.kinds[i] = Act.CHARGE  # charging on, eq. (4)
             continue
-        phase = _plan_agent(i, now, graph, rows, world, order, fleet, control, params, rng)
+        if planner.mode == Mode.RESTING and planner.rest_left > 0:
+            planner.rest_left -= 1  # resting on: no cleaning, no energy
+            planner.rest_run += 1
+            fleet.stats[i, Stat.REST_TICKS] += 1
+            continue
+        phase: int = Phase.ON
+        if planner.mode == Mode.CHARGING:
+            phase = _finish_charging(i, planner, fleet, params)
+        if phase == Phase.ON and planner.mode == Mode.RESTING:
+            phase = _finish_resting(planner, params)
+        if phase == Phase.ON and planner.mode == Mode.TRAVEL and agent.position == planner.target:
+            phase = _arrive(i, planner, fleet, control, params)
+        if phase == Phase.ON and planner.mode == Mode.DECIDE:
+            phase = _decide(i, now, graph, rows, world, order, fleet, control, params, rng)
+        if (
+            phase == Phase.ON
+            and params.use_return
+            and planner.trip_kind == Trip.PATROL
+            and planner.moved_since_charge >= planner.next_check
+        ):
+            phase = _checkpoint(i, now, graph, rows, world, order, fleet, control, params, rng)
         if phase == Phase.AWAITING:
             n_awaiting += 1
             if params.sequential:
                 return n_awaiting
+        elif phase == Phase.ON:  # travel: one GPG step
+            control.kinds[i] = Act.MOVE
+            control.nodes[i] = next_step(
+                graph, world.t_visit, now, agent.position, planner.target, params.path_rule, rng
+            )
     return n_awaiting
 
 

@@ -38,8 +38,24 @@ def _go_home(planner: np.record, fleet: Fleet, i: int, base: int, kind: int) -> 
     fleet.stats[i, Stat.FORCED_HOME if kind == Trip.HOME_BATTERY else Stat.RETURNS] += 1
 
 
+@kernel
+def plan_moves(
+    now: int,
+    graph: Graph,
+    world: World,
+    fleet: Fleet,
+    control: Control,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> None:
+    """Plan every agent's tick from its ``Action`` in ``control.choices``."""
+    for i in range(world.agents.shape[0]):
+        control.planned[i] = True
+        _plan_move(i, now, graph, world, fleet, control, params, rng)
+
+
 @inline_kernel
-def plan_move(
+def _plan_move(
     i: int,
     now: int,
     graph: Graph,
@@ -49,7 +65,7 @@ def plan_move(
     params: PlanParams,
     rng: np.random.Generator,
 ) -> None:
-    """Plan agent i's tick from its ``Action`` in ``control.choices``; illegal ones STAY."""
+    """Plan agent i's tick from its ``Action``; illegal ones STAY."""
     agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
     pos, base = agent.position, graph.base
     control.kinds[i], control.nodes[i] = Act.MOVE, pos
