@@ -110,10 +110,14 @@ class CCPPEnv(ParallelEnv):
 
     ## Information
 
-    ``infos[agent]``: ``tick``, ``ticks`` (ticks played by this step, 1), ``forced_return``,
+    ``infos[agent]``: ``tick``, ``ticks`` (ticks played by this step, 1 in move mode),
     ``window_closed`` (a 100-tick window just ended) with ``D`` and ``C`` of the last closed
     window (eqs. 7-8; None before the first), ``windows`` (every (D, C) closed during this
-    step), ``dirt`` (D_t now) and ``energy`` (the robot's energy used during this step).
+    step), ``dirt`` (D_t now), ``energy`` (the robot's energy used during this step),
+    ``forced_return`` (on a trip home forced by the battery), and what the robot is asked
+    next: ``deciding`` (move mode: the robot is free, its action applies; strategy mode: it
+    must choose), ``checkpoint`` (the choice is a Return check, NOOP keeps the trip) and
+    ``charged`` (the decision follows a full charge: the paper's Wait check is due).
 
     ## Arguments
 
@@ -136,6 +140,10 @@ class CCPPEnv(ParallelEnv):
     ## Version History
 
     * v0: move and strategy modes, observations, rewards, rendering.
+    * v0 (after 0.1.0): infos add ``deciding``, ``checkpoint`` and ``charged``;
+      ``forced_return`` holds for the whole trip home in move mode too (it held for its
+      first tick only); in move mode the recent history behind the Imp channel honours
+      ``contribution_ticks`` as in strategy mode (the default, ``moving``, is unchanged).
 
     Example:
         >>> import ccpp_env
