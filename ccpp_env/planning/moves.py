@@ -27,7 +27,7 @@ def _move_is_safe(graph: Graph, battery: float, b_cons: float, u: int) -> bool:
 
 
 @inline_kernel
-def _go_home(planner: np.record, fleet: Fleet, i: int, base: int, kind: int) -> None:
+def _go_home(planner: np.record, stats: np.ndarray, i: int, base: int, kind: int) -> None:
     planner.mode = Mode.TRAVEL
     planner.target = base
     planner.trip_kind = kind
@@ -35,7 +35,7 @@ def _go_home(planner: np.record, fleet: Fleet, i: int, base: int, kind: int) -> 
     planner.trip_len = 0
     planner.trip_dirt = 0
     planner.trip_energy = 0.0
-    fleet.stats[i, Stat.FORCED_HOME if kind == Trip.HOME_BATTERY else Stat.RETURNS] += 1
+    stats[i, Stat.FORCED_HOME if kind == Trip.HOME_BATTERY else Stat.RETURNS] += 1
 
 
 @kernel
@@ -48,54 +48,46 @@ def plan_moves(
     params: PlanParams,
     rng: np.random.Generator,
 ) -> None:
-    """Plan every agent's tick from its ``Action`` in ``control.choices``."""
+    """Plan every agent's tick from its ``Action`` in ``control.choices``; illegal ones STAY.
+
+    The loop body is written out, not called per agent: a call that takes the state tuples
+    costs more than the plan itself.
+    """
+    base = graph.base
     for i in range(world.agents.shape[0]):
+        agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
+        pos = agent.position
         control.planned[i] = True
-        _plan_move(i, now, graph, world, fleet, control, params, rng)
-
-
-@inline_kernel
-def _plan_move(
-    i: int,
-    now: int,
-    graph: Graph,
-    world: World,
-    fleet: Fleet,
-    control: Control,
-    params: PlanParams,
-    rng: np.random.Generator,
-) -> None:
-    """Plan agent i's tick from its ``Action``; illegal ones STAY."""
-    agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
-    pos, base = agent.position, graph.base
-    control.kinds[i], control.nodes[i] = Act.MOVE, pos
-    if planner.mode == Mode.DECIDE:
-        if pos != base and agent.battery <= params.b_cons * distance(graph, pos, base):
-            _go_home(planner, fleet, i, base, Trip.HOME_BATTERY)
-        elif action == Action.RETURN:
-            if pos != base:
-                _go_home(planner, fleet, i, base, Trip.HOME_RETURN)
-            else:
-                planner.mode = Mode.CHARGING
-    if planner.mode == Mode.TRAVEL and pos == base:
-        planner.mode = Mode.CHARGING
-    if planner.mode == Mode.CHARGING:
-        if agent.battery < params.b_max:
-            control.kinds[i] = Act.CHARGE
-            return
-        fleet.stats[i, Stat.CHARGES] += 1
-        planner.moved_since_charge = 0
-        planner.mode = Mode.DECIDE  # full: the policy drives again from the next tick
-        return
-    if planner.mode == Mode.TRAVEL:
-        control.nodes[i] = next_step(graph, world.t_visit, now, pos, base, params.path_rule, rng)
-        return
-    if Action.NORTH <= action <= Action.EAST:
-        u = graph.neighbours[pos, action - FIRST_MOVE]
-        if u >= 0 and _move_is_safe(graph, agent.battery, params.b_cons, u):
-            control.nodes[i] = u
-    elif action == Action.WAIT and pos == base:
-        control.kinds[i] = Act.REST
+        control.kinds[i], control.nodes[i] = Act.MOVE, pos
+        if planner.mode == Mode.DECIDE:
+            if pos != base and agent.battery <= params.b_cons * distance(graph, pos, base):
+                _go_home(planner, fleet.stats, i, base, Trip.HOME_BATTERY)
+            elif action == Action.RETURN:
+                if pos != base:
+                    _go_home(planner, fleet.stats, i, base, Trip.HOME_RETURN)
+                else:
+                    planner.mode = Mode.CHARGING
+        if planner.mode == Mode.TRAVEL and pos == base:
+            planner.mode = Mode.CHARGING
+        if planner.mode == Mode.CHARGING:
+            if agent.battery < params.b_max:
+                control.kinds[i] = Act.CHARGE
+                continue
+            fleet.stats[i, Stat.CHARGES] += 1
+            planner.moved_since_charge = 0
+            planner.mode = Mode.DECIDE  # full: the policy drives again from the next tick
+            continue
+        if planner.mode == Mode.TRAVEL:
+            control.nodes[i] = next_step(
+                graph, world.t_visit, now, pos, base, params.path_rule, rng
+            )
+            continue
+        if Action.NORTH <= action <= Action.EAST:
+            u = graph.neighbours[pos, action - FIRST_MOVE]
+            if u >= 0 and _move_is_safe(graph, agent.battery, params.b_cons, u):
+                control.nodes[i] = u
+        elif action == Action.WAIT and pos == base:
+            control.kinds[i] = Act.REST
 
 
 @kernel
