@@ -168,9 +168,9 @@ def evaluate_all(
 
     An interrupted call loses no finished score: each is committed as it completes.
     """
-    from ccpp_env.sweep.store import ResultStore
+    from baselines.scores import ScoreStore
 
-    store = ResultStore(store_path) if store_path is not None else None
+    store = ScoreStore(store_path) if store_path is not None else None
     scores = []
     try:
         done = store.evaluation_keys() if store else set()

@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 
 from baselines.recipes import RESUMABLE, Recipe, default_recipe
+from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import get_map
 
 
-class MissingExtraError(ImportError):
+class MissingExtraError(DependencyNotInstalled):
     """An optional dependency of the learning side is not installed."""
 
 

@@ -5,7 +5,8 @@ prints its summary or, with ``--json``, its scalar results. Every field of
 :class:`ccpp_env.config.ModelConfig` is an option ``--<field-name>`` whose help is the field's
 docstring; ``--option NAME=VALUE`` sets one by name.
 
-A subcommand is one ``add_<name>`` function in :data:`COMMANDS`: it adds its parser to the
+A subcommand is one ``add_<name>`` function in :data:`COMMANDS`, or one contributed by another
+package through the entry-point group :data:`COMMAND_GROUP`: it adds its parser to the
 subparsers and registers its handler, ``handler(args) -> exit code``, with ``set_defaults``.
 Errors of the user (a ``ValueError`` or ``TypeError`` of the package, an unreadable file) end
 as ``ccpp: error: <message>`` on stderr with exit code 2, as argparse's own errors do.
@@ -16,152 +17,22 @@ from __future__ import annotations
 import argparse
 import ast
 import dataclasses
-import functools
 import json
 import os
 import sys
-import types
-import typing
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
-from baselines.commands import add_evaluate, add_train
-from baselines.learning import MissingExtraError
-from ccpp_env.cli_args import FALSE_WORDS, TRUE_WORDS, field_docs
-from ccpp_env.config import CHOICES, ModelConfig
+from ccpp_env.cli_options import (
+    UsageError,
+    add_model_options,
+    model_options,
+    split_assignment,
+)
+from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.sweep.cli import add_report, add_sweep
 from ccpp_env.trial import run_trial
-
-#: Extra spellings of model options (``--agents`` as in ``run_trial(n_agents=...)``).
-ALIASES = {"n_agents": ("--agents",)}
-
-
-class UsageError(ValueError):
-    """A bad command line that argparse cannot detect."""
-
-
-@dataclasses.dataclass(frozen=True)
-class OptionSpec:
-    """How one ModelConfig field is read from the command line.
-
-    Attributes:
-        name: the field name.
-        kind: ``int``, ``float``, ``bool`` or ``str``.
-        optional: whether ``none`` stands for None (a field typed ``X | None``).
-        choices: the allowed strings of a ``str`` field (empty: any).
-        default: the field's default.
-        doc: the field's docstring.
-    """
-
-    name: str
-    kind: type
-    optional: bool
-    choices: tuple[str, ...]
-    default: Any
-    doc: str
-
-    @property
-    def flag(self) -> str:
-        """The option string, ``--field-name``."""
-        return "--" + self.name.replace("_", "-")
-
-    def parse(self, text: str) -> Any:
-        """Convert a command-line value; raise ``ArgumentTypeError`` naming the field."""
-        word = text.strip().lower()
-        if self.optional and word == "none":
-            return None
-        if self.kind is bool:
-            if word in TRUE_WORDS + FALSE_WORDS:
-                return word in TRUE_WORDS
-            raise argparse.ArgumentTypeError(f"{self.name}={text!r} is not valid; use true/false")
-        if self.choices and text not in self.choices:
-            raise argparse.ArgumentTypeError(
-                f"{self.name}={text!r} is not valid; choose one of {', '.join(self.choices)}"
-            )
-        try:
-            return self.kind(text)
-        except ValueError:
-            kind = {int: "an integer", float: "a number"}.get(self.kind, self.kind.__name__)
-            none = " or none" if self.optional else ""
-            raise argparse.ArgumentTypeError(
-                f"{self.name}={text!r} is not valid; it must be {kind}{none}"
-            ) from None
-
-    def help(self) -> str:
-        """The docstring and the default, escaped for argparse."""
-        plain = self.default is None or isinstance(self.default, bool)
-        shown = str(self.default).lower() if plain else self.default
-        return f"{self.doc} (default: {shown})".replace("%", "%%")
-
-
-@functools.cache
-def model_option_specs() -> tuple[OptionSpec, ...]:
-    """One :class:`OptionSpec` per ModelConfig field, read from the dataclass and its source.
-
-    Docstrings are the string literals after each field; the choices of a ``str`` field are
-    ``ccpp_env.config.CHOICES``.
-    """
-    docs = field_docs(ModelConfig)
-    choices = CHOICES
-    hints = typing.get_type_hints(ModelConfig)
-    specs = []
-    for field in dataclasses.fields(ModelConfig):
-        kind, optional = hints[field.name], False
-        if isinstance(kind, types.UnionType) or typing.get_origin(kind) is typing.Union:
-            args = [a for a in typing.get_args(kind) if a is not type(None)]
-            kind, optional = args[0], True
-        doc = docs.get(field.name, field.name.replace("_", " ")).replace("``", "")
-        specs.append(
-            OptionSpec(field.name, kind, optional, choices.get(field.name, ()), field.default, doc)
-        )
-    return tuple(specs)
-
-
-def add_model_options(parser: argparse.ArgumentParser) -> None:
-    """Add ``--<field>`` for every ModelConfig field and ``--option NAME=VALUE``."""
-    group = parser.add_argument_group("model options (ModelConfig fields)")
-    for spec in model_option_specs():
-        flags = (spec.flag, *ALIASES.get(spec.name, ()))
-        common: dict[str, Any] = {"dest": spec.name, "default": argparse.SUPPRESS}
-        if spec.kind is bool and not spec.optional:
-            group.add_argument(
-                *flags, action=argparse.BooleanOptionalAction, help=spec.help(), **common
-            )
-        else:
-            metavar = "{" + ",".join(spec.choices) + "}" if spec.choices else spec.kind.__name__
-            metavar += "|none" if spec.optional else ""
-            group.add_argument(*flags, type=spec.parse, metavar=metavar, help=spec.help(), **common)
-    group.add_argument(
-        "--option",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="set a model option by its field name, e.g. return_mode=dock (repeatable)",
-    )
-
-
-def _split(item: str, what: str) -> tuple[str, str]:
-    name, sep, value = item.partition("=")
-    if not sep or not name.strip():
-        raise UsageError(f"{what} expects NAME=VALUE, got {item!r}")
-    return name.strip().replace("-", "_"), value
-
-
-def model_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The model options given on the command line (fields left out keep their default)."""
-    specs = {spec.name: spec for spec in model_option_specs()}
-    options = {name: getattr(args, name) for name in specs if hasattr(args, name)}
-    for item in args.option:
-        name, text = _split(item, "--option")
-        if name in options:
-            raise UsageError(f"model option {name} is given twice")
-        try:  # an unknown name is passed on: ModelConfig names it in a TypeError
-            options[name] = specs[name].parse(text) if name in specs else text
-        except argparse.ArgumentTypeError as error:
-            raise UsageError(f"--option: {error}") from None
-    return options
 
 
 def add_run(commands: argparse._SubParsersAction) -> None:
@@ -208,7 +79,7 @@ def run_command(args: argparse.Namespace) -> int:
             raise UsageError(f"--map-file: cannot read {args.map_file}: {error.strerror}") from None
     map_options = {}
     for item in args.map_option:
-        name, text = _split(item, "--map-option")
+        name, text = split_assignment(item, "--map-option")
         try:
             map_options[name] = ast.literal_eval(text)
         except (ValueError, SyntaxError):
@@ -248,24 +119,33 @@ def run_command(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The subcommands, each an ``add_<name>(subparsers)`` function.
+#: The subcommands of this package, each an ``add_<name>(subparsers)`` function.
 COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     add_run,
     add_sweep,
     add_report,
-    add_train,
-    add_evaluate,
 )
+#: Entry-point group through which other packages contribute subcommands (the baselines
+#: contribute ``train`` and ``evaluate``): each entry point is an ``add_<name>`` function.
+COMMAND_GROUP = "ccpp_env.commands"
+
+
+def contributed_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
+    """The ``add_<name>`` functions registered in :data:`COMMAND_GROUP`, by name."""
+    from importlib.metadata import entry_points
+
+    found = sorted(entry_points(group=COMMAND_GROUP), key=lambda point: point.name)
+    return [point.load() for point in found]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``ccpp`` parser with all subcommands."""
+    """The ``ccpp`` parser with all subcommands, this package's and the contributed ones."""
     parser = argparse.ArgumentParser(
         prog="ccpp",
         description="The continuous cooperative patrolling problem (Wu, Sugiyama & Sugawara).",
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in COMMANDS:
+    for add in (*COMMANDS, *contributed_commands()):
         add(commands)
     return parser
 
@@ -281,7 +161,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `ccpp run | head`: the reader has gone; silence the flush
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
-    except (ValueError, TypeError, MissingExtraError) as error:  # they say what is wrong
+    except (ValueError, TypeError, DependencyNotInstalled) as error:  # they say what is wrong
         print(f"ccpp: error: {error}", file=sys.stderr)
         return 2
 

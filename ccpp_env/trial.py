@@ -12,7 +12,7 @@ import numpy as np
 
 from ccpp_env.config import STRATEGIES, ModelConfig
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
-from ccpp_env.maps import GridMap, get_map, parse_map
+from ccpp_env.maps import GridMap, resolve_map
 from ccpp_env.planning.codes import Stat
 from ccpp_env.simulation import Simulation
 
@@ -105,32 +105,6 @@ class TrialResult:
             f"simulated in {self.seconds:.2f} s",
         ]
         return "\n".join(lines)
-
-
-def resolve_map(
-    map_name: str | GridMap | None = "b",
-    map_str: str | None = None,
-    map_options: Mapping[str, Any] | None = None,
-    legend: Mapping[str, float] | None = None,
-) -> GridMap:
-    """The map to play.
-
-    The ASCII ``map_str`` (read with ``legend``) if given, else ``map_name``: a paper map name
-    (``a``..``d``, built with ``map_options``) or a GridMap.
-    """
-    if map_str is not None:
-        if map_options:
-            raise ValueError("map_options apply to the paper maps, not to map_str")
-        return parse_map(map_str, legend=legend)
-    if legend is not None:
-        raise ValueError("legend applies to map_str, not to a paper map")
-    if isinstance(map_name, GridMap):
-        if map_options:
-            raise ValueError("map_options apply to the paper maps, not to a GridMap")
-        return map_name
-    if map_name is None:
-        raise ValueError("map_name=None: give a map name (a, b, c, d), a GridMap or map_str")
-    return get_map(map_name, **dict(map_options or {}))
 
 
 def _check_int(name: str, value: Any, minimum: int) -> int:
@@ -247,4 +221,4 @@ def _window_lengths(sim: Simulation, n_windows: int) -> np.ndarray:
     return lengths
 
 
-__all__ = ["STRATEGIES", "TARGET_STRATEGIES", "TrialResult", "resolve_map", "run_trial"]
+__all__ = ["STRATEGIES", "TARGET_STRATEGIES", "TrialResult", "run_trial"]

@@ -13,8 +13,8 @@ import pytest
 import ccpp_env
 from baselines.evaluation import EvalSpec, evaluate, evaluate_all, summarise
 from baselines.learning import Recipe, default_recipe, load_policy, train
+from baselines.scores import ScoreStore
 from ccpp_env.cli import main as ccpp
-from ccpp_env.sweep.store import ResultStore
 
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("sb3_contrib")
@@ -203,7 +203,7 @@ def test_learned_policies_are_scored_and_stored_once(trained, tmp_path, monkeypa
 
     monkeypatch.setattr(evaluation, "evaluate", lambda spec: pytest.fail("scored twice"))
     assert len(evaluate_all(specs, store)) == 5  # all known: nothing is played again
-    with ResultStore(store) as results:
+    with ScoreStore(store) as results:
         assert results.count() == 0 and len(list(results.evaluations())) == 5
     rows = summarise(scores)
     assert {(r["policy"], r["seeds"]) for r in rows} == {

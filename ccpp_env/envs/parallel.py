@@ -17,9 +17,9 @@ from ccpp_env.core.graph import build_graph
 from ccpp_env.envs.copies import N_FLAGS, CopyBatch, EnvCopy, EnvStatic
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
+from ccpp_env.maps import resolve_map
 from ccpp_env.planning.codes import Action, Choice, Controller, Gain
 from ccpp_env.simulation import Episode, build_static, new_episode
-from ccpp_env.trial import resolve_map
 
 ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")

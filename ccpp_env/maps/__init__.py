@@ -5,6 +5,7 @@
 * :func:`get_map` returns the paper maps :data:`MAP_NAMES` (Fig. 2 (a)-(d)), packaged as data
   files, or variants built from named layout options (:func:`layout_options`,
   :mod:`ccpp_env.maps.layouts`).
+* :func:`resolve_map` turns the map arguments of ``run_trial`` and the env into a GridMap.
 
 ``python -m ccpp_env.maps`` regenerates the data files from the layout generators.
 """
@@ -27,6 +28,7 @@ from ccpp_env.maps.layouts import (
     wall_layout,
 )
 from ccpp_env.maps.legend import DEFAULT_BASE_P, LEGEND, merge_legend
+from ccpp_env.maps.resolve import resolve_map
 
 __all__ = [
     "D_REQ",
@@ -43,6 +45,7 @@ __all__ = [
     "layout_options",
     "merge_legend",
     "parse_map",
+    "resolve_map",
     "uniform_layout",
     "wall_and_blocks_layout",
     "wall_layout",

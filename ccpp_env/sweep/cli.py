@@ -5,18 +5,17 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from ccpp_env.cli_options import UsageError, model_option_specs, split_assignment
 from ccpp_env.sweep.runner import BACKENDS, run_sweep
 from ccpp_env.sweep.spec import expand_grid
 
 
 def _options(items: list[str]) -> dict[str, list[Any]]:
     """``NAME=V1,V2`` items as {field: values}, each value read as the field's type."""
-    from ccpp_env.cli import UsageError, _split, model_option_specs
-
     specs = {spec.name: spec for spec in model_option_specs()}
     options: dict[str, list[Any]] = {}
     for item in items:
-        name, text = _split(item, "--option")
+        name, text = split_assignment(item, "--option")
         if name not in specs:
             raise UsageError(f"--option {name}: unknown model option")
         try:

@@ -50,41 +50,11 @@ CREATE TABLE IF NOT EXISTS trials (
 """
 
 
-EVALUATIONS = """
-CREATE TABLE IF NOT EXISTS evaluations (
-    key TEXT PRIMARY KEY,
-    policy TEXT NOT NULL,
-    kind TEXT NOT NULL,
-    map TEXT NOT NULL,
-    seed INTEGER NOT NULL,
-    ticks INTEGER NOT NULL,
-    warmup INTEGER NOT NULL,
-    n_agents INTEGER NOT NULL,
-    spec TEXT NOT NULL,
-    code_version TEXT NOT NULL,
-    D_mean REAL NOT NULL,
-    C_mean REAL NOT NULL,
-    d_req REAL,
-    fraction_met REAL,
-    reward_per_tick REAL NOT NULL,
-    dirt_arrived INTEGER NOT NULL,
-    dirt_vacuumed INTEGER NOT NULL,
-    dirt_remaining INTEGER NOT NULL,
-    seconds REAL NOT NULL,
-    D BLOB NOT NULL,
-    C BLOB NOT NULL,
-    finished_at REAL NOT NULL
-)
-"""
-_EVALUATION_COLUMNS = (
-    "key", "policy", "kind", "map", "seed", "ticks", "warmup", "n_agents", "spec",
-    "code_version", "D_mean", "C_mean", "d_req", "fraction_met", "reward_per_tick",
-    "dirt_arrived", "dirt_vacuumed", "dirt_remaining", "seconds", "D", "C", "finished_at",
-)  # fmt: skip
-
-
 class ResultStore:
-    """A SQLite file of trial results (``trials``) and policy scores (``evaluations``).
+    """A SQLite file of trial results (``trials``).
+
+    Other tables may share the file: a subclass creates its own in ``__init__`` and uses
+    ``insert`` and ``select`` (``baselines.scores.ScoreStore`` keeps policy scores there).
 
     Args:
         path: the database file (created if missing).
@@ -97,7 +67,6 @@ class ResultStore:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.execute(SCHEMA)
-        self._db.execute(EVALUATIONS)
 
     def close(self) -> None:
         """Close the connection."""
@@ -125,15 +94,19 @@ class ResultStore:
             np.asarray(result.D, dtype="<f8").tobytes(),
             np.asarray(result.C, dtype="<f8").tobytes(), time.time(),
         )  # fmt: skip
+        return self.insert("trials", row)
+
+    def insert(self, table: str, row: tuple[Any, ...]) -> bool:
+        """Insert ``row`` into ``table`` in one transaction; False if its key was there."""
         marks = ",".join("?" * len(row))
-        cursor = self._db.execute(f"INSERT OR IGNORE INTO trials VALUES ({marks})", row)
+        cursor = self._db.execute(f"INSERT OR IGNORE INTO {table} VALUES ({marks})", row)
         return cursor.rowcount == 1
 
     def rows(self) -> Iterator[dict[str, Any]]:
         """Every stored trial as a dict, with ``D`` and ``C`` as numpy arrays."""
-        return self._select("SELECT * FROM trials ORDER BY map, strategy, regime, seed")
+        return self.select("SELECT * FROM trials ORDER BY map, strategy, regime, seed")
 
-    def _select(self, query: str) -> Iterator[dict[str, Any]]:
+    def select(self, query: str) -> Iterator[dict[str, Any]]:
         """The rows of ``query`` as dicts, the ``D`` and ``C`` blobs as numpy arrays."""
         cursor = self._db.execute(query)
         names = [column[0] for column in cursor.description]
@@ -146,21 +119,3 @@ class ResultStore:
     def count(self) -> int:
         """Number of stored trials."""
         return int(self._db.execute("SELECT COUNT(*) FROM trials").fetchone()[0])
-
-    def evaluation_keys(self) -> set[str]:
-        """Keys of the scores already stored."""
-        return {key for (key,) in self._db.execute("SELECT key FROM evaluations")}
-
-    def add_evaluation(self, score: dict[str, Any]) -> bool:
-        """Store one score of ``baselines.evaluation`` in one transaction; False if present."""
-        values = {**score, "finished_at": time.time()}
-        for name in ("D", "C"):
-            values[name] = np.asarray(values[name], dtype="<f8").tobytes()
-        row = tuple(values[name] for name in _EVALUATION_COLUMNS)
-        marks = ",".join("?" * len(row))
-        cursor = self._db.execute(f"INSERT OR IGNORE INTO evaluations VALUES ({marks})", row)
-        return cursor.rowcount == 1
-
-    def evaluations(self) -> Iterator[dict[str, Any]]:
-        """Every stored score as a dict, with ``D`` and ``C`` as numpy arrays."""
-        return self._select("SELECT * FROM evaluations ORDER BY map, policy, seed")

@@ -1,0 +1,148 @@
+"""How ``ModelConfig`` fields are read from the command line, shared by every ``ccpp`` command.
+
+Every field is an option ``--<field-name>`` whose help is the field's docstring;
+``--option NAME=VALUE`` sets one by name. A ``UsageError`` is a bad command line argparse
+cannot detect.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import types
+import typing
+from typing import Any
+
+from ccpp_env.cli_args import FALSE_WORDS, TRUE_WORDS, field_docs
+from ccpp_env.config import CHOICES, ModelConfig
+
+#: Extra spellings of model options (``--agents`` as in ``run_trial(n_agents=...)``).
+ALIASES = {"n_agents": ("--agents",)}
+
+
+class UsageError(ValueError):
+    """A bad command line that argparse cannot detect."""
+
+
+@dataclasses.dataclass(frozen=True)
+class OptionSpec:
+    """How one ModelConfig field is read from the command line.
+
+    Attributes:
+        name: the field name.
+        kind: ``int``, ``float``, ``bool`` or ``str``.
+        optional: whether ``none`` stands for None (a field typed ``X | None``).
+        choices: the allowed strings of a ``str`` field (empty: any).
+        default: the field's default.
+        doc: the field's docstring.
+    """
+
+    name: str
+    kind: type
+    optional: bool
+    choices: tuple[str, ...]
+    default: Any
+    doc: str
+
+    @property
+    def flag(self) -> str:
+        """The option string, ``--field-name``."""
+        return "--" + self.name.replace("_", "-")
+
+    def parse(self, text: str) -> Any:
+        """Convert a command-line value; raise ``ArgumentTypeError`` naming the field."""
+        word = text.strip().lower()
+        if self.optional and word == "none":
+            return None
+        if self.kind is bool:
+            if word in TRUE_WORDS + FALSE_WORDS:
+                return word in TRUE_WORDS
+            raise argparse.ArgumentTypeError(f"{self.name}={text!r} is not valid; use true/false")
+        if self.choices and text not in self.choices:
+            raise argparse.ArgumentTypeError(
+                f"{self.name}={text!r} is not valid; choose one of {', '.join(self.choices)}"
+            )
+        try:
+            return self.kind(text)
+        except ValueError:
+            kind = {int: "an integer", float: "a number"}.get(self.kind, self.kind.__name__)
+            none = " or none" if self.optional else ""
+            raise argparse.ArgumentTypeError(
+                f"{self.name}={text!r} is not valid; it must be {kind}{none}"
+            ) from None
+
+    def help(self) -> str:
+        """The docstring and the default, escaped for argparse."""
+        plain = self.default is None or isinstance(self.default, bool)
+        shown = str(self.default).lower() if plain else self.default
+        return f"{self.doc} (default: {shown})".replace("%", "%%")
+
+
+@functools.cache
+def model_option_specs() -> tuple[OptionSpec, ...]:
+    """One :class:`OptionSpec` per ModelConfig field, read from the dataclass and its source.
+
+    Docstrings are the string literals after each field; the choices of a ``str`` field are
+    ``ccpp_env.config.CHOICES``.
+    """
+    docs = field_docs(ModelConfig)
+    choices = CHOICES
+    hints = typing.get_type_hints(ModelConfig)
+    specs = []
+    for field in dataclasses.fields(ModelConfig):
+        kind, optional = hints[field.name], False
+        if isinstance(kind, types.UnionType) or typing.get_origin(kind) is typing.Union:
+            args = [a for a in typing.get_args(kind) if a is not type(None)]
+            kind, optional = args[0], True
+        doc = docs.get(field.name, field.name.replace("_", " ")).replace("``", "")
+        specs.append(
+            OptionSpec(field.name, kind, optional, choices.get(field.name, ()), field.default, doc)
+        )
+    return tuple(specs)
+
+
+def add_model_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--<field>`` for every ModelConfig field and ``--option NAME=VALUE``."""
+    group = parser.add_argument_group("model options (ModelConfig fields)")
+    for spec in model_option_specs():
+        flags = (spec.flag, *ALIASES.get(spec.name, ()))
+        common: dict[str, Any] = {"dest": spec.name, "default": argparse.SUPPRESS}
+        if spec.kind is bool and not spec.optional:
+            group.add_argument(
+                *flags, action=argparse.BooleanOptionalAction, help=spec.help(), **common
+            )
+        else:
+            metavar = "{" + ",".join(spec.choices) + "}" if spec.choices else spec.kind.__name__
+            metavar += "|none" if spec.optional else ""
+            group.add_argument(*flags, type=spec.parse, metavar=metavar, help=spec.help(), **common)
+    group.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a model option by its field name, e.g. return_mode=dock (repeatable)",
+    )
+
+
+def split_assignment(item: str, what: str) -> tuple[str, str]:
+    """``NAME=VALUE`` as (name with ``_`` for ``-``, value); ``what`` names the option."""
+    name, sep, value = item.partition("=")
+    if not sep or not name.strip():
+        raise UsageError(f"{what} expects NAME=VALUE, got {item!r}")
+    return name.strip().replace("-", "_"), value
+
+
+def model_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The model options given on the command line (fields left out keep their default)."""
+    specs = {spec.name: spec for spec in model_option_specs()}
+    options = {name: getattr(args, name) for name in specs if hasattr(args, name)}
+    for item in args.option:
+        name, text = split_assignment(item, "--option")
+        if name in options:
+            raise UsageError(f"model option {name} is given twice")
+        try:  # an unknown name is passed on: ModelConfig names it in a TypeError
+            options[name] = specs[name].parse(text) if name in specs else text
+        except argparse.ArgumentTypeError as error:
+            raise UsageError(f"--option: {error}") from None
+    return options
