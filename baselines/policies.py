@@ -1,8 +1,10 @@
 """The paper's scripted agents as policies of ``parallel_env(action_mode="strategy")``.
 
-``ScriptedPolicy`` decides for every robot the env asks, with the planning layer's own code:
-AMTDS's epsilon-greedy choice and Q update (eqs. 14-15), the requirement estimate and the
-self-contribution test (eqs. 9-13) for Return, Wait and docking. By default it draws from the
+``ScriptedPolicy`` decides for every robot the env asks with the paper's agent itself, the
+compiled ``scripted_decision`` and ``scripted_return`` that ``run_trial``'s planner calls
+(strategy choice, target, the energy-saving tests of eqs. 9-13), and its Q update
+(``finish_trip``, eqs. 14-15). What it keeps is the agent's memory the env does not: Q(s),
+which trip Q has learned from, and a docking period under way. By default it draws from the
 env's own generator in the scripted order, so that with ``sequential_decisions=True`` an
 episode repeats ``run_trial`` exactly; with the env's default (all robots that must decide at
 a tick decide in one step) the draws come in another order and episodes match ``run_trial``
@@ -11,17 +13,15 @@ in distribution (``tests/test_baselines.py`` checks both).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs import CCPPEnv
-from ccpp_env.planning.codes import CHOICE_OF_STRATEGY, Choice, Controller, Stat, Trip
-from ccpp_env.planning.decisions import choose_target, wants_to_save
-from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
-from ccpp_env.planning.paths import can_reach
+from ccpp_env.planning.codes import CHOICE_OF_STRATEGY, N_STRATEGIES, Check, Choice, Stat
+from ccpp_env.planning.decisions import finish_trip, scripted_decision, scripted_return
+from ccpp_env.planning.fleet import PlanParams
 from ccpp_env.simulation import Episode, Static
 
 
@@ -53,11 +53,12 @@ class ScriptedPolicy:
                 raise ValueError(
                     f"{name}={value!r} is not valid; choose one of {', '.join(allowed)}"
                 )
-        self.controller = STRATEGIES[strategy]
+        self.controller = int(STRATEGIES[strategy])
         self.use_return = regime in ("return", "both")
         self.use_wait = regime in ("wait", "both")
         self.dock = regime == "both" or return_mode == "dock"
         self.seed = seed
+        self.params: PlanParams | None = None
         self._env: CCPPEnv | None = None
 
     def reset(self, env: CCPPEnv) -> None:
@@ -65,7 +66,12 @@ class ScriptedPolicy:
         n = env.config.n_agents
         self._env = env
         self.rng = env.rng if self.seed is None else np.random.default_rng(self.seed)
-        self.q = np.zeros((n, 4))
+        # The env's planner parameters, with this agent's controller and regime.
+        self.params = env.static.sim.params._replace(
+            controller=self.controller, use_return=self.use_return, use_wait=self.use_wait,
+            dock=self.dock,
+        )  # fmt: skip
+        self.q = np.zeros((n, N_STRATEGIES))
         self.updated_trip = np.full(n, -1)  # the trip whose reward Q already has
         self.returned = np.zeros(n, dtype=bool)  # the running charge ended a Return
         self.docking = np.zeros(n, dtype=bool)
@@ -100,83 +106,52 @@ class ScriptedPolicy:
         assert self._env is not None, "call reset(env) first"
         return self._env.static.sim
 
-    def _save(self, i: int, target: int) -> bool:
-        e, s = self._episode, self._static
-        tick = int(e.world.clock[0])
-        return bool(wants_to_save(i, tick, target, s.graph, e.world, e.fleet, s.params, self.rng))
-
     def _checkpoint(self, i: int) -> Choice:
-        """The Return check (Sec. 4.3.1); the env asks only when b < k_return B_max."""
-        if self.use_return and self._save(i, int(self._episode.fleet.planners[i].target)):
+        """The Return test (Sec. 4.3.1); the env asks only when b < k_return B_max."""
+        e, s = self._episode, self._static
+        assert self.params is not None
+        now = int(e.world.clock[0])
+        if scripted_return(i, now, s.graph, e.world, e.fleet, self.params, self.rng):
             self.returned[i] = True
             return Choice.RETURN
         return Choice.NOOP
 
     def _learn(self, i: int) -> None:
-        """On arrival at a strategy's target: the reward of eq. (14), the update of eq. (15)."""
-        fleet, params = self._episode.fleet, self._static.params
-        planner, stats = fleet.planners[i], fleet.stats[i]
+        """Once per trip, on arrival at a strategy's target: eqs. (14)-(15) on Q(s)."""
+        fleet = self._episode.fleet
+        stats = fleet.stats[i]
+        assert self.params is not None
         trip = int(stats[Stat.TRIPS] + stats[Stat.FORCED_HOME] + stats[Stat.RETURNS])
-        if (
-            self.controller >= Controller.AMTDS
-            and planner.trip_kind == Trip.PATROL
-            and planner.trip_strategy >= 0
-            and self.updated_trip[i] != trip
-        ):
-            u = trip_reward(
-                float(planner.trip_dirt), float(planner.trip_energy), int(planner.trip_len),
-                self.controller == Controller.AMTDS_ESC,
-            )  # fmt: skip
-            if not math.isnan(u):
-                update_q(self.q[i], int(planner.trip_strategy), u, params.q_alpha)
+        if self.updated_trip[i] != trip:
+            finish_trip(fleet.planners[i], self.q[i], self.params)
         self.updated_trip[i] = trip
-
-    def _strategy(self, i: int) -> int:
-        if self.controller >= Controller.AMTDS:
-            return int(select_strategy(self.q[i], self._static.params.epsilon, self.rng))
-        return self.controller
 
     def _decide(self, i: int, info: dict[str, Any]) -> Choice:
         """A decision, in the scripted agent's order of draws (``plan_fleet``)."""
-        env, graph = self._env, self._static.graph
-        assert env is not None
+        env, e, s = self._env, self._episode, self._static
+        assert env is not None and self.params is not None
         self._learn(i)
-        agent, config = self._episode.world.agents[i], env.config
-        charged = info["charged"]
-        if charged and self.returned[i] and self.dock:  # a Return's charge: dock T_check
-            self.docking[i], self.dock_left[i] = True, config.t_check
+        config, charged = env.config, info["charged"]
+        pending = Check.NONE
+        if charged and self.returned[i] and self.dock:
+            pending = Check.DOCK_NOW  # a Return's charge: dock T_check without a test
         self.returned[i] = False
-        if self.docking[i] and self.dock_left[i] > 0:
+        if self.docking[i] and self.dock_left[i] > 0:  # docking on, as WAITs of T_wait
             self.dock_left[i] -= config.t_wait
             return Choice.WAIT
-        check = self.docking[i] or (charged and self.use_wait)
-        strategy = self._strategy(i)
-        if not check:
-            return Choice(strategy + CHOICE_OF_STRATEGY)
-        target = self._preview(i, strategy)  # U_f (eq. 11) needs the next target first
-        reachable = can_reach(graph, agent.battery, config.b_cons, agent.position, target)
-        if reachable and target != agent.position and self._save(i, target):
-            if self.docking[i]:
-                self.dock_left[i] = config.t_check - config.t_wait
+        if pending == Check.NONE and self.docking[i]:
+            pending = Check.DOCK
+        elif pending == Check.NONE and charged and self.use_wait:
+            pending = Check.WAIT
+        strategy, target, rest = scripted_decision(
+            i, int(e.world.clock[0]), pending, s.graph, s.rows, e.world, e.order, e.fleet,
+            self.q[i], self.params, self.rng,
+        )  # fmt: skip
+        if rest == Check.DOCK:
+            self.docking[i], self.dock_left[i] = True, config.t_check - config.t_wait
+            return Choice.WAIT
+        if rest == Check.WAIT:
             return Choice.WAIT
         self.docking[i] = False
-        env.preset_target(i, target if reachable else graph.base)
+        env.preset_target(i, target)  # the strategy has chosen: the env goes there
         return Choice(strategy + CHOICE_OF_STRATEGY)
-
-    def _preview(self, i: int, strategy: int) -> int:
-        e, s = self._episode, self._static
-        return int(
-            choose_target(
-                strategy,
-                i,
-                int(e.world.clock[0]),
-                s.graph,
-                s.rows,
-                e.world.agents,
-                e.world.t_visit,
-                e.order,
-                e.fleet.planners[i],
-                s.params,
-                self.rng,
-            )  # fmt: skip
-        )

@@ -20,17 +20,16 @@ from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import Act, World
 from ccpp_env.planning.codes import NO_CHOICE, Check, Choice, Controller, Mode, Stat, Trip
 from ccpp_env.planning.decisions import (
-    choose_target,
     external_target,
     finish_trip,
     is_strategy_choice,
+    scripted_decision,
+    scripted_return,
     start_rest,
     start_trip,
     take_choice,
-    wants_to_save,
 )
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
-from ccpp_env.planning.meta import select_strategy
 from ccpp_env.planning.moves import plan_moves
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.paths import can_reach, next_step
@@ -61,9 +60,7 @@ def _finish_charging(i: int, planner: np.record, fleet: Fleet, params: PlanParam
     planner.charged = True
     if planner.dock_after_charge:
         planner.dock_after_charge = False
-        if start_rest(planner, fleet.stats, i, Check.DOCK, params.t_check, params):
-            return Phase.PLANNED
-        planner.rest_run = 0
+        planner.pending = Check.DOCK_NOW
     elif params.use_wait:
         planner.pending = Check.WAIT
     return Phase.ON
@@ -127,23 +124,23 @@ def _decide(
             choice, preset, i, now, graph, rows, world, order, fleet, params, rng
         )
     else:
-        strategy = params.controller
-        if params.controller >= Controller.AMTDS:
-            strategy = select_strategy(fleet.q[i], params.epsilon, rng)
-        target = choose_target(
-            strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params,
-            rng,
-        )  # fmt: skip
+        pending, planner.pending = planner.pending, Check.NONE
+        while True:
+            strategy, target, rest = scripted_decision(
+                i, now, pending, graph, rows, world, order, fleet, fleet.q[i], params, rng
+            )
+            if rest == Check.NONE:
+                break
+            length = params.t_wait if rest == Check.WAIT else params.t_check
+            if start_rest(planner, fleet.stats, i, rest, length, params):
+                return Phase.PLANNED
+            if target >= 0:  # a rest refused by max_rest: go to the target instead
+                break
+            planner.rest_run = 0  # docking refused by max_rest: decide afresh
+            pending = Check.NONE
         kind = Trip.PATROL
         if not can_reach(graph, agent.battery, params.b_cons, pos, target):
             target, kind = graph.base, Trip.HOME_BATTERY
-    pending = planner.pending
-    planner.pending = Check.NONE
-    if pending != Check.NONE and target != pos:
-        length = params.t_wait if pending == Check.WAIT else params.t_check
-        if wants_to_save(i, now, target, graph, world, fleet, params, rng):
-            if start_rest(planner, fleet.stats, i, pending, length, params):
-                return Phase.PLANNED
     planner.rest_run = 0
     if target == pos:  # only at the base, when nothing is reachable even from there
         if agent.battery < params.b_max:
@@ -183,11 +180,7 @@ def _checkpoint(
             choice, preset, i, now, graph, rows, world, order, fleet, params, rng
         )
         start_trip(planner, fleet, i, target, strategy, kind)
-    elif (
-        not external
-        and low
-        and wants_to_save(i, now, planner.target, graph, world, fleet, params, rng)
-    ):
+    elif not external and low and scripted_return(i, now, graph, world, fleet, params, rng):
         fleet.stats[i, Stat.RETURNS] += 1
         planner.target = graph.base
         planner.trip_kind = Trip.HOME_RETURN

@@ -1,8 +1,9 @@
 """The paper's agent's decisions: target choice, the energy-saving test, trips and rests.
 
-``plan_fleet`` (``ccpp_env.planning.controller``) calls these for the scripted controllers
-and for choices taken outside (``Controller.EXTERNAL``); ``baselines.policies`` calls
-``choose_target`` and ``wants_to_save`` to decide like the scripted agent through the env.
+``scripted_decision`` and ``scripted_return`` are the paper's agent deciding, written once:
+``plan_fleet`` (``ccpp_env.planning.controller``) calls them for the scripted controllers, and
+``baselines.policies.ScriptedPolicy`` calls them to decide through the env's strategy mode.
+The rest turns a decision into a trip or a rest, for scripted and external choices alike.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from ccpp_env.planning.energy_saving import (
     requirement_met,
 )
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
-from ccpp_env.planning.meta import trip_reward, update_q
+from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.paths import can_reach, planned_path_dirt
 from ccpp_env.planning.strategies import (
@@ -118,6 +119,66 @@ def wants_to_save(
     u_s, u_l = past_rates(fleet.recent[i], fleet.planners[i].recent_count, params.t_s, params.t_l)
     u_f = planned_path_dirt(graph, world.t_visit, t, agent.position, target, params.path_rule)
     return rng.random() < action_probability(importance(u_s, u_f, u_l))
+
+
+@inline_kernel
+def scripted_decision(
+    i: int,
+    now: int,
+    pending: int,
+    graph: Graph,
+    rows: ClassRows,
+    world: World,
+    order: VisitOrder,
+    fleet: Fleet,
+    q: np.ndarray,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> tuple[int, int, int]:
+    """The paper's agent at a decision point (Fig. 1): its strategy, its target, and a rest.
+
+    AMTDS chooses the strategy epsilon-greedily over ``q`` (eq. 15, Q(s) of agent i), a fixed
+    strategy is ``params.controller``; the strategy chooses the target. With a Wait or
+    docking test due (``pending``), the agent then tests the energy saving (eqs. 9-13) on
+    that target, battery-checked (U_f needs it); right after the charge of a docking Return
+    (``Check.DOCK_NOW``) it docks without a test.
+
+    Returns:
+        (strategy, target, rest): the target before the battery check (-1 for DOCK_NOW), and
+        the rest to take (``Check.WAIT``, ``Check.DOCK``) or ``Check.NONE``.
+    """
+    if pending == Check.DOCK_NOW:
+        return -1, -1, Check.DOCK
+    agent, planner = world.agents[i], fleet.planners[i]
+    strategy = params.controller
+    if Controller.AMTDS <= params.controller <= Controller.AMTDS_ESC:
+        strategy = select_strategy(q, params.epsilon, rng)
+    target = choose_target(
+        strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params, rng
+    )
+    checked = target
+    if not can_reach(graph, agent.battery, params.b_cons, agent.position, target):
+        checked = graph.base
+    if pending == Check.NONE or checked == agent.position:
+        return strategy, target, Check.NONE
+    if wants_to_save(i, now, checked, graph, world, fleet, params, rng):
+        return strategy, target, pending
+    return strategy, target, Check.NONE
+
+
+@kernel
+def scripted_return(
+    i: int,
+    now: int,
+    graph: Graph,
+    world: World,
+    fleet: Fleet,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> bool:
+    """The paper's Return test (Sec. 4.3.1) at a checkpoint with b < k_return B_max."""
+    target = fleet.planners[i].target
+    return params.use_return and wants_to_save(i, now, target, graph, world, fleet, params, rng)
 
 
 @inline_kernel
