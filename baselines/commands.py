@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -14,13 +15,13 @@ from typing import Any
 
 from ccpp_env.cli_args import add_dataclass_arguments
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
-from ccpp_env.envs.parallel import ACTION_MODES
+from ccpp_env.envs.config import ACTION_MODES, EnvConfig
 from ccpp_env.maps import MAP_NAMES
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--action-mode``, ``--out``, ``--no-resume`` and one option per ``Recipe`` field."""
-    from baselines.recipes import Recipe
+    """``--out``, ``--no-resume`` and one option per ``Recipe`` field and env field."""
+    from baselines.recipes import RECIPE_ENV, RECIPE_ENV_FIELDS, Recipe
 
     parser.add_argument(
         "--out", type=Path, required=True, metavar="DIR",
@@ -31,7 +32,11 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         help="start afresh even if DIR holds checkpoints of this recipe",
     )  # fmt: skip
     parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1)")
-    add_dataclass_arguments(parser, Recipe, unset=True)
+    add_dataclass_arguments(parser, Recipe, unset=True, skip=("env",))
+    add_dataclass_arguments(
+        parser, EnvConfig, unset=True, only=RECIPE_ENV_FIELDS,
+        defaults=dataclasses.asdict(RECIPE_ENV),
+    )  # fmt: skip
 
 
 def train_from_args(args: argparse.Namespace) -> Path:

@@ -21,8 +21,9 @@ import numpy as np
 
 import ccpp_env
 from baselines.recipes import episode_length
+from ccpp_env.checks import check_choice, check_int
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
-from ccpp_env.envs.parallel import REWARDS
+from ccpp_env.envs.config import REWARDS
 from ccpp_env.maps import MAP_NAMES
 
 
@@ -58,15 +59,9 @@ class EvalSpec:
             )
         for name, allowed in (("map", MAP_NAMES), ("regime", REGIMES),
                               ("return_mode", RETURN_MODES), ("reward", REWARDS)):  # fmt: skip
-            if getattr(self, name) not in allowed:
-                raise ValueError(
-                    f"{name}={getattr(self, name)!r} is not valid; choose one of "
-                    f"{', '.join(allowed)}"
-                )
+            check_choice(name, getattr(self, name), allowed)
         for name, low in (("seed", 0), ("ticks", 1), ("warmup", 0), ("n_agents", 1)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= {low}")
+            check_int(name, getattr(self, name), low)
         if self.warmup >= self.ticks:
             raise ValueError(
                 f"warmup={self.warmup} is not valid; it must be less than ticks={self.ticks}"

@@ -15,6 +15,7 @@ robot of ``parallel_env``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import time
@@ -24,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from baselines.recipes import RESUMABLE, Recipe, default_recipe
+from ccpp_env.envs.config import ENV_FIELDS
 from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import get_map
 
@@ -176,9 +178,9 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
     recipe_file = out / "recipe.json"
     if recipe_file.exists():
-        stored = Recipe.from_dict(json.loads(recipe_file.read_text())).as_dict()
+        stored = Recipe.from_dict(json.loads(recipe_file.read_text())).flat()
         changed = sorted(
-            k for k, v in recipe.as_dict().items() if stored[k] != v and k not in RESUMABLE
+            k for k, v in recipe.flat().items() if stored[k] != v and k not in RESUMABLE
         )
         if changed and resume:
             raise ValueError(
@@ -243,8 +245,14 @@ class LearnedPolicy:
         self._agents: list[str] = []
 
     def env_kwargs(self, **changes: Any) -> dict[str, Any]:
-        """Arguments of ``parallel_env`` for the env the model was trained on, with changes."""
-        return {**self.recipe.env_kwargs(), **changes}
+        """Arguments of ``parallel_env`` for the env the model was trained on, with changes.
+
+        Changes of ``EnvConfig`` fields (``max_cycles=100``) go into its ``env_config``.
+        """
+        kwargs = self.recipe.env_kwargs()
+        env = {name: changes.pop(name) for name in ENV_FIELDS if name in changes}
+        kwargs["env_config"] = dataclasses.replace(kwargs["env_config"], **env)
+        return {**kwargs, **changes}
 
     def make_env(self, **changes: Any) -> Any:
         """``parallel_env(**self.env_kwargs(**changes))``."""
@@ -260,8 +268,8 @@ class LearnedPolicy:
         if box.shape != expected:
             raise ValueError(
                 f"the env's observations have shape {box.shape}, the model's {expected}: make "
-                f"the env with obs_radius={self.recipe.obs_radius}, "
-                f"coarse_size={self.recipe.coarse_size} (policy.make_env() does)"
+                f"the env with obs_radius={self.recipe.env.obs_radius}, "
+                f"coarse_size={self.recipe.env.coarse_size} (policy.make_env() does)"
             )
         if env.action_mode != self.recipe.action_mode:
             raise ValueError(

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ccpp_env.checks import check_choice
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs import CCPPEnv
 from ccpp_env.planning.codes import CHOICE_OF_STRATEGY, N_STRATEGIES, Check, Choice, Stat
@@ -49,10 +50,7 @@ class ScriptedPolicy:
             ("regime", regime, REGIMES),
             ("return_mode", return_mode, RETURN_MODES),
         ):
-            if value not in allowed:
-                raise ValueError(
-                    f"{name}={value!r} is not valid; choose one of {', '.join(allowed)}"
-                )
+            check_choice(name, value, allowed)
         self.controller = int(STRATEGIES[strategy])
         self.use_return = regime in ("return", "both")
         self.use_wait = regime in ("wait", "both")

@@ -12,21 +12,33 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ccpp_env.envs.parallel import ACTION_MODES, REWARDS
+from ccpp_env.checks import check_choice, check_int
+from ccpp_env.envs.config import ACTION_MODES, ENV_FIELDS, EnvConfig
 from ccpp_env.maps import MAP_NAMES
 
 #: The algorithm of each action mode's default recipe.
 ALGORITHMS = ("ppo", "maskable_ppo")
 #: Recipe fields a resumed run may change (train longer, checkpoint more often).
 RESUMABLE = ("total_timesteps", "checkpoint_every")
+#: The ``EnvConfig`` fields a recipe chooses (the episode length is ``episode_ticks``; SB3
+#: takes flat observations; training renders nothing).
+RECIPE_ENV_FIELDS = (
+    "action_mode", "reward", "energy_weight", "requirement_penalty", "team_reward",
+    "obs_radius", "coarse_size", "sequential_decisions",
+)  # fmt: skip
+#: The env of the recipes: a small window and coarse map, the fleet's mean reward. With its
+#: own reward a robot's energy outweighs its share of the requirement penalty: on map d the
+#: robots of such a run learned to stand still (C = 0, D = 8-9 D_req over 30,000 ticks).
+RECIPE_ENV = EnvConfig(obs_radius=3, coarse_size=4, team_reward=True)
 
 
 @dataclass(frozen=True)
 class Recipe:
     """A shared-parameter PPO run. Agent-steps count one robot's step (slots x env steps)."""
 
-    action_mode: str = "move"
-    """``move`` (one action per robot and tick) or ``strategy`` (the paper's decisions)."""
+    env: EnvConfig = RECIPE_ENV
+    """The env's arguments (``ccpp_env.envs.EnvConfig``): the action mode, the reward and its
+    weights, the observation's window and coarse map. Its episode length is ``episode_ticks``."""
     algorithm: str = "ppo"
     """``ppo`` (SB3) or ``maskable_ppo`` (sb3-contrib, uses the action masks)."""
     map: str = "b"
@@ -66,20 +78,6 @@ class Recipe:
     """Hidden layers."""
     normalize_reward: bool = False
     """Scale rewards by a running estimate of the return's spread (SB3's VecNormalize)."""
-    obs_radius: int = 3
-    """Radius of the robot's local observation window."""
-    coarse_size: int = 4
-    """Side of the coarse map of the whole floor in the observation."""
-    reward: str = "paper"
-    """Reward of the env: ``paper``, ``dirt`` or ``dirt_energy``."""
-    energy_weight: float = 0.01
-    """Price of one unit of energy in the reward."""
-    requirement_penalty: float = 1.0
-    """Penalty per unit of max(0, D_t / D_req - 1) in the ``paper`` reward."""
-    team_reward: bool = True
-    """Every robot is paid the fleet's mean reward (the env's ``team_reward``). With its own
-    reward a robot's energy outweighs its share of the requirement penalty: on map d the
-    robots of such a run learned to stand still (C = 0, D = 8-9 D_req over 30,000 ticks)."""
     sample_actions: bool = False
     """Whether the trained policy samples its actions when it acts (``load_policy``'s
     default): sampled strategy choices spread the robots over strategies, sampled moves
@@ -93,28 +91,22 @@ class Recipe:
     """Seed of the networks, the sampling and the env copies."""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.env, EnvConfig):
+            raise ValueError(f"env={self.env!r} is not valid; give a ccpp_env.envs.EnvConfig")
         choices = {
-            "action_mode": ACTION_MODES, "algorithm": ALGORITHMS, "map": MAP_NAMES,
-            "reward": REWARDS, "initial_battery": ("staggered", "full"),
+            "algorithm": ALGORITHMS, "map": MAP_NAMES, "initial_battery": ("staggered", "full"),
         }  # fmt: skip
         for name, allowed in choices.items():
-            if getattr(self, name) not in allowed:
-                raise ValueError(
-                    f"{name}={getattr(self, name)!r} is not valid; choose one of "
-                    f"{', '.join(allowed)}"
-                )
+            check_choice(name, getattr(self, name), allowed)
         positive = (
             "n_agents", "num_envs", "episode_ticks", "total_timesteps", "n_steps", "batch_size",
-            "n_epochs", "hidden", "layers", "obs_radius", "coarse_size", "checkpoint_every",
+            "n_epochs", "hidden", "layers", "checkpoint_every",
         )  # fmt: skip
         for name in positive:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= 1")
+            check_int(name, getattr(self, name))
         for name, low, high in (
             ("learning_rate", 0.0, None), ("gamma", 0.0, 1.0), ("gae_lambda", 0.0, 1.0),
             ("clip_range", 0.0, None), ("ent_coef", None, None), ("vf_coef", 0.0, None),
-            ("energy_weight", None, None), ("requirement_penalty", None, None),
         ):  # fmt: skip
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -122,9 +114,8 @@ class Recipe:
             if (low is not None and not value > low) or (high is not None and value > high):
                 bounds = f"> {low}" + (f" and <= {high}" if high is not None else "")
                 raise ValueError(f"{name}={value!r} is not valid; it must be {bounds}")
-        for name in ("energy_weight", "requirement_penalty", "ent_coef"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name}={getattr(self, name)!r} is not valid; it must be >= 0")
+        if self.ent_coef < 0:
+            raise ValueError(f"ent_coef={self.ent_coef!r} is not valid; it must be >= 0")
         if self.action_mode == "strategy" and self.algorithm == "ppo":
             raise ValueError(
                 "algorithm='ppo' is not valid with action_mode='strategy': most robots may only "
@@ -137,33 +128,50 @@ class Recipe:
             )
 
     @property
+    def action_mode(self) -> str:
+        """The env's action mode: ``move`` or ``strategy``."""
+        return self.env.action_mode
+
+    @property
     def rollout_size(self) -> int:
         """Agent-steps per rollout."""
         return self.n_steps * self.num_envs * self.n_agents
 
     def env_kwargs(self) -> dict[str, Any]:
         """Arguments of ``parallel_env`` / ``make_vec_env`` for this recipe's env."""
-        length = episode_length(self.action_mode, self.episode_ticks)
+        length: dict[str, Any] = {"max_ticks": None}
+        length.update(episode_length(self.action_mode, self.episode_ticks))
         return {
-            "map_name": self.map, "n_agents": self.n_agents, "action_mode": self.action_mode,
-            **length, "obs_radius": self.obs_radius,
-            "coarse_size": self.coarse_size, "reward": self.reward,
-            "energy_weight": self.energy_weight, "requirement_penalty": self.requirement_penalty,
-            "initial_battery": self.initial_battery, "team_reward": self.team_reward,
+            "map_name": self.map, "n_agents": self.n_agents,
+            "initial_battery": self.initial_battery,
+            "env_config": dataclasses.replace(self.env, **length),
         }  # fmt: skip
 
     def as_dict(self) -> dict[str, Any]:
         """The recipe as plain values (what ``recipe.json`` and the model hold)."""
         return dataclasses.asdict(self)
 
+    def flat(self) -> dict[str, Any]:
+        """``as_dict`` with the env's fields beside the others, as ``env.<field>``."""
+        values = self.as_dict()
+        env = values.pop("env")
+        return {**values, **{f"env.{name}": value for name, value in env.items()}}
+
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> Recipe:
-        """The recipe of ``as_dict``; unknown keys are an error."""
+        """The recipe of ``as_dict``; unknown keys are an error.
+
+        The env's fields may also stand beside the others, as in recipes written before the
+        recipe held an ``EnvConfig`` (the committed models carry such recipes).
+        """
+        values = dict(values)
+        env = dict(values.pop("env", None) or {})
+        env.update({name: values.pop(name) for name in ENV_FIELDS if name in values})
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(values) - names)
         if unknown:
             raise ValueError(f"unknown recipe field(s) {', '.join(unknown)}")
-        return cls(**values)
+        return cls(env=dataclasses.replace(RECIPE_ENV, **env), **values)
 
 
 def episode_length(action_mode: str, ticks: int) -> dict[str, int]:
@@ -183,18 +191,19 @@ def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
     Both: 4 copies x 20 robots, episodes of 5,000 ticks, rollouts of 64 steps (5,120
     agent-steps), minibatches of 1,024, 4 epochs, gamma 0.99. ``move``: PPO, each robot's own
     reward scaled by SB3's VecNormalize, entropy 0.01, 5 M agent-steps, the most likely action
-    when acting. ``strategy``: MaskablePPO, the team reward unscaled, entropy 0.05, 3 M
-    agent-steps, sampled choices when acting.
+    when acting. ``strategy``: MaskablePPO, the team reward unscaled, entropy 0.1, 3 M
+    agent-steps, sampled choices when acting. ``changes`` may name ``EnvConfig`` fields
+    (``obs_radius=5``): they change the recipe's ``env``.
     ``docs/learning.md`` gives the measurements behind each choice.
     """
-    if action_mode not in ACTION_MODES:
-        raise ValueError(
-            f"action_mode={action_mode!r} is not valid; choose one of {', '.join(ACTION_MODES)}"
-        )
-    base: dict[str, Any] = {"action_mode": action_mode}
+    check_choice("action_mode", action_mode, ACTION_MODES)
+    env: dict[str, Any] = {"action_mode": action_mode}
+    base: dict[str, Any] = {}
     if action_mode == "strategy":
         base.update(algorithm="maskable_ppo", total_timesteps=3_000_000, sample_actions=True,
                     ent_coef=0.1)  # fmt: skip
     else:
-        base.update(team_reward=False, ent_coef=0.01, normalize_reward=True)
-    return Recipe(**{**base, **changes})
+        env.update(team_reward=False)
+        base.update(ent_coef=0.01, normalize_reward=True)
+    env.update({name: changes.pop(name) for name in ENV_FIELDS if name in changes})
+    return Recipe(env=dataclasses.replace(RECIPE_ENV, **env), **{**base, **changes})

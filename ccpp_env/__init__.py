@@ -7,7 +7,7 @@ its maps (a)-(d); ``parallel_env`` (and ``env``, ``raw_env``) the PettingZoo env
 """
 
 from ccpp_env.config import REGIMES, STRATEGIES, ModelConfig
-from ccpp_env.envs import env, parallel_env, raw_env
+from ccpp_env.envs import EnvConfig, env, parallel_env, raw_env
 from ccpp_env.maps import MAP_NAMES, GridMap, get_map, parse_map
 from ccpp_env.trial import TrialResult, run_trial
 
@@ -17,6 +17,7 @@ __all__ = [
     "MAP_NAMES",
     "REGIMES",
     "STRATEGIES",
+    "EnvConfig",
     "GridMap",
     "ModelConfig",
     "TrialResult",

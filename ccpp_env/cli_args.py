@@ -12,7 +12,7 @@ import ast
 import dataclasses
 import inspect
 import textwrap
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, TypeVar
 
 T = TypeVar("T")
@@ -50,17 +50,27 @@ def parse_bool(text: str) -> bool:
 
 
 def add_dataclass_arguments(
-    parser: argparse.ArgumentParser, cls: type, unset: bool = False
+    parser: argparse.ArgumentParser,
+    cls: type,
+    unset: bool = False,
+    *,
+    only: Iterable[str] | None = None,
+    skip: Iterable[str] = (),
+    defaults: Mapping[str, Any] | None = None,
 ) -> None:
     """Add one ``--field-name`` option per field of dataclass ``cls`` (defaults as given).
 
     With ``unset`` an option not given is left out of the parsed namespace, so the caller
-    can fill it from defaults of its own; the help still shows the field's default.
+    can fill it from defaults of its own; the help still shows the field's default, or the
+    one in ``defaults``. ``only`` and ``skip`` choose the fields.
     """
     docs = field_docs(cls)
     hints = {f.name: f.type for f in dataclasses.fields(cls)}
+    chosen = set(only) if only is not None else None
     for field in dataclasses.fields(cls):
-        default = field.default
+        if field.name in skip or (chosen is not None and field.name not in chosen):
+            continue
+        default = (defaults or {}).get(field.name, field.default)
         kind = str(hints[field.name])
         convert: Any = str
         if "bool" in kind:

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass
 from typing import Any
 
+from ccpp_env.checks import check_bool, check_choice, check_int, check_number
 from ccpp_env.planning.codes import Controller, PathRule
 from ccpp_env.planning.fleet import PlanParams
 
@@ -51,27 +51,6 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "requirement_sample": SAMPLINGS,
     "el_time": tuple(EL_TIMES),
 }
-
-
-def _choice(name: str, value: Any, allowed: Any) -> None:
-    if value not in allowed:
-        raise ValueError(f"{name}={value!r} is not valid; choose one of {', '.join(allowed)}")
-
-
-def _positive(name: str, value: float, *, integer: bool = False, zero_ok: bool = False) -> None:
-    kind = "an integer" if integer else "a number"
-    bad_type = not isinstance(value, numbers.Integral if integer else numbers.Real)
-    if isinstance(value, bool) or bad_type or not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not valid; it must be {kind}")
-    if value < 0 or (value == 0 and not zero_ok):
-        bound = ">= 0" if zero_ok else "> 0"
-        raise ValueError(f"{name}={value!r} is not valid; it must be {bound}")
-
-
-def _unit(name: str, value: float) -> None:
-    _positive(name, value, zero_ok=True)
-    if value > 1:
-        raise ValueError(f"{name}={value!r} is not valid; it must lie in [0, 1]")
 
 
 @dataclass(frozen=True)
@@ -157,27 +136,23 @@ class ModelConfig:
 
     def __post_init__(self) -> None:
         for name, allowed in CHOICES.items():
-            _choice(name, getattr(self, name), allowed)
+            check_choice(name, getattr(self, name), allowed)
         integers = ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l", "t_check")
         for name in (*integers, "t_wait", "window"):
-            _positive(name, getattr(self, name), integer=True)
+            check_int(name, getattr(self, name))
         for name in ("b_max", "b_cons", "k_charge"):
-            _positive(name, getattr(self, name))
+            check_number(name, getattr(self, name), minimum=0, above=True)
         for name in ("bnps_alpha", "epsilon", "q_alpha", "k_return"):
-            _unit(name, getattr(self, name))
-        if not isinstance(self.q_init, (int, float)) or not math.isfinite(self.q_init):
-            raise ValueError(f"q_init={self.q_init!r} is not valid; it must be a finite number")
+            check_number(name, getattr(self, name), minimum=0, maximum=1)
+        check_number("q_init", self.q_init)
         if self.d_req is not None:
-            _positive("d_req", self.d_req)
-        if self.min_visited is not None:
-            _positive("min_visited", self.min_visited, integer=True, zero_ok=True)
-        if self.max_rest is not None:
-            _positive("max_rest", self.max_rest, integer=True, zero_ok=True)
+            check_number("d_req", self.d_req, minimum=0, above=True)
+        check_int("min_visited", self.min_visited, 0, none_ok=True)
+        check_int("max_rest", self.max_rest, 0, none_ok=True)
         if self.t_s >= self.t_l:
             raise ValueError(f"t_s={self.t_s} must be smaller than t_l={self.t_l} (eq. 10)")
         for name in ("rs_include_self", "update_on_forced", "bnps_learn_zero", "wait_at_start"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name}={getattr(self, name)!r} is not valid; use True or False")
+            check_bool(name, getattr(self, name))
 
     @property
     def saves_energy(self) -> bool:

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ccpp_env.checks import check_int
 from ccpp_env.config import STRATEGIES, ModelConfig
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
 from ccpp_env.maps import GridMap, resolve_map
@@ -107,12 +108,6 @@ class TrialResult:
         return "\n".join(lines)
 
 
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= {minimum}")
-    return int(value)
-
-
 def run_trial(
     map_name: str | GridMap | None = "b",
     strategy: str = "amtds-esc",
@@ -151,9 +146,10 @@ def run_trial(
         ValueError: for an unknown map, strategy or regime, a bad map, or a bad value.
         TypeError: for an unknown option.
     """
-    ticks = _check_int("ticks", ticks, 1)
-    seed = _check_int("seed", seed, 0)
-    n_agents = _check_int("n_agents", n_agents, 1)
+    check_int("ticks", ticks)
+    check_int("seed", seed, 0)
+    check_int("n_agents", n_agents)
+    ticks, seed, n_agents = int(ticks), int(seed), int(n_agents)
     config = ModelConfig.from_options(
         strategy=strategy, regime=regime, n_agents=n_agents, **options
     )

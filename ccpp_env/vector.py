@@ -14,6 +14,7 @@ API K times per step (``benchmarks/train_speed.py`` measures both against SuperS
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -21,6 +22,7 @@ import gymnasium
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
+from ccpp_env.checks import check_int
 from ccpp_env.envs.copies import CopyBatch
 from ccpp_env.envs.parallel import CCPPEnv
 
@@ -35,9 +37,8 @@ class CCPPVecEnv(VecEnv):
     """
 
     def __init__(self, num_envs: int = 1, **env_kwargs: Any) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
-            raise ValueError(f"num_envs={num_envs!r} is not valid; it must be an integer >= 1")
-        env_kwargs = {**env_kwargs, "flat_observation": False}
+        check_int("num_envs", num_envs)
+        env_kwargs = _with_masks(env_kwargs)
         self.envs = [CCPPEnv(**env_kwargs) for _ in range(num_envs)]
         first = self.envs[0]
         self.n_agents = first.config.n_agents
@@ -180,6 +181,14 @@ class CCPPVecEnv(VecEnv):
         return [env.render() for env in self.envs]  # type: ignore[misc]
 
 
+def _with_masks(env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``env_kwargs`` with ``flat_observation=False``: the views split observation and mask."""
+    config = env_kwargs.get("env_config")
+    if config is not None:
+        return {**env_kwargs, "env_config": dataclasses.replace(config, flat_observation=False)}
+    return {**env_kwargs, "flat_observation": False}
+
+
 def make_vec_env(num_envs: int = 1, **parallel_env_kwargs: Any) -> CCPPVecEnv:
     """K copies of ``parallel_env(**parallel_env_kwargs)`` as an SB3 VecEnv."""
     return CCPPVecEnv(num_envs, **parallel_env_kwargs)
@@ -198,7 +207,7 @@ class SingleAgentEnv(gymnasium.Env):
     metadata = CCPPEnv.metadata
 
     def __init__(self, **env_kwargs: Any) -> None:
-        self.env = CCPPEnv(**{**env_kwargs, "n_agents": 1, "flat_observation": False})
+        self.env = CCPPEnv(**_with_masks({**env_kwargs, "n_agents": 1}))
         self.agent = self.env.possible_agents[0]
         space = self.env.observation_space(self.agent)
         assert isinstance(space, gymnasium.spaces.Dict)

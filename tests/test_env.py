@@ -252,3 +252,29 @@ def test_pettingzoo_seed_test(mode):
     parallel_seed_test(
         lambda: ccpp_env.parallel_env(map_str=WALLED, n_agents=3, action_mode=mode), num_cycles=50
     )
+
+
+def test_every_env_argument_is_documented_in_the_class_docstring():
+    from ccpp_env.envs.config import ENV_FIELDS, MAP_ARGUMENTS
+
+    table = ccpp_env.envs.CCPPEnv.__doc__.split("## Arguments")[1].split("## Version")[0]
+    for name in (*MAP_ARGUMENTS, *ENV_FIELDS, "n_agents", "env_config"):
+        if name not in ("map_options", "legend"):  # named in the map_str row
+            assert f"``{name}``" in table, name
+
+
+def test_an_env_config_stands_for_the_env_arguments():
+    from ccpp_env.envs.config import EnvConfig
+
+    config = EnvConfig(action_mode="strategy", max_ticks=500, obs_radius=2, coarse_size=3)
+    one = ccpp_env.parallel_env(map_name="d", n_agents=3, env_config=config)
+    other = ccpp_env.parallel_env(
+        map_name="d", n_agents=3, action_mode="strategy", max_ticks=500, obs_radius=2,
+        coarse_size=3,
+    )  # fmt: skip
+    assert one.env_config == other.env_config == config
+    assert same(one.reset(seed=2), other.reset(seed=2))
+    with pytest.raises(TypeError, match="obs_radius in env_config"):
+        ccpp_env.parallel_env(env_config=config, obs_radius=4)
+    with pytest.raises(ValueError, match="max_ticks applies to action_mode='strategy'"):
+        EnvConfig(max_ticks=10)

@@ -33,8 +33,8 @@ def trained(tmp_path_factory):
 
 def test_default_recipes_use_ppo_for_moves_and_maskable_ppo_for_strategies():
     move, strategy = default_recipe("move"), default_recipe("strategy")
-    assert (move.algorithm, move.team_reward, move.sample_actions) == ("ppo", False, False)
-    assert (strategy.algorithm, strategy.team_reward, strategy.sample_actions) == (
+    assert (move.algorithm, move.env.team_reward, move.sample_actions) == ("ppo", False, False)
+    assert (strategy.algorithm, strategy.env.team_reward, strategy.sample_actions) == (
         "maskable_ppo", True, True
     )  # fmt: skip
     assert default_recipe("strategy", gamma=0.9).gamma == 0.9
@@ -53,7 +53,7 @@ def test_default_recipes_use_ppo_for_moves_and_maskable_ppo_for_strategies():
 )
 def test_bad_recipes_name_the_parameter(changes, message):
     with pytest.raises(ValueError, match=message):
-        Recipe(**changes)
+        Recipe.from_dict(changes)
 
 
 @pytest.mark.parametrize("mode", ["move", "strategy"])
@@ -117,7 +117,7 @@ def test_tensorboard_logs_the_papers_measures_during_training(tmp_path):
 def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_path):
     recipe = default_recipe("move", **TINY)
     train(recipe, tmp_path)
-    path = train(Recipe(**{**recipe.as_dict(), "total_timesteps": 384}), tmp_path)
+    path = train(Recipe.from_dict({**recipe.as_dict(), "total_timesteps": 384}), tmp_path)
     model = load_policy(path).model
     assert model.num_timesteps == 384
     steps = sorted(
@@ -125,10 +125,10 @@ def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_pa
     )
     assert steps == [96, 192, 288, 384]
     modified = path.stat().st_mtime_ns
-    assert train(Recipe(**{**recipe.as_dict(), "total_timesteps": 384}), tmp_path) == path
+    assert train(Recipe.from_dict({**recipe.as_dict(), "total_timesteps": 384}), tmp_path) == path
     assert path.stat().st_mtime_ns == modified  # finished: nothing trains or rewrites
     with pytest.raises(ValueError, match="differs in gamma"):
-        train(Recipe(**{**recipe.as_dict(), "gamma": 0.5}), tmp_path)
+        train(Recipe.from_dict({**recipe.as_dict(), "gamma": 0.5}), tmp_path)
 
 
 def test_an_interrupted_run_saves_a_checkpoint_and_resumes_from_it(tmp_path, monkeypatch):

@@ -7,6 +7,7 @@ from typing import Any
 from pettingzoo.utils import wrappers
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from ccpp_env.envs.config import EnvConfig
 from ccpp_env.envs.parallel import CCPPEnv
 from ccpp_env.envs.recording import record_episode, save_animation
 from ccpp_env.planning.codes import Action, Choice
@@ -31,6 +32,7 @@ __all__ = [
     "Action",
     "CCPPEnv",
     "Choice",
+    "EnvConfig",
     "env",
     "parallel_env",
     "raw_env",

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from typing import Any
@@ -14,22 +13,13 @@ from pettingzoo import ParallelEnv
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
+from ccpp_env.envs.config import RENDER_MODES, EnvConfig, split_env_arguments
 from ccpp_env.envs.copies import N_FLAGS, CopyBatch, EnvCopy, EnvStatic
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map
 from ccpp_env.planning.codes import Action, Choice, Controller, Gain
 from ccpp_env.simulation import Episode, build_static, new_episode
-
-ACTION_MODES = ("move", "strategy")
-RENDER_MODES = ("human", "rgb_array", "ansi")
-REWARDS = ("paper", "dirt", "dirt_energy")
-#: Keyword arguments of the env itself; every other keyword is a ModelConfig field.
-ENV_ARGUMENTS = (
-    "map_name", "map_str", "map_options", "legend", "n_agents", "action_mode", "max_cycles",
-    "render_mode", "flat_observation", "reward", "energy_weight", "requirement_penalty",
-    "obs_radius", "coarse_size", "sequential_decisions", "max_ticks", "team_reward",
-)  # fmt: skip
 
 
 class CCPPEnv(ParallelEnv):
@@ -135,6 +125,7 @@ class CCPPEnv(ParallelEnv):
     | ``reward`` | ``"paper"`` | see Rewards; ``energy_weight`` 0.01, ``requirement_penalty`` 1.0 |
     | ``team_reward`` | False | every robot receives the fleet's mean reward |
     | ``obs_radius``, ``coarse_size`` | 5, 8 | local window radius, coarse map size |
+    | ``env_config`` | None | an ``EnvConfig`` with the arguments from ``action_mode`` on, at once |
     | any ``ModelConfig`` field | paper | e.g. ``b_max``, ``b_cons``, ``k_charge``, ``d_req`` |
 
     ## Version History
@@ -165,36 +156,37 @@ class CCPPEnv(ParallelEnv):
     }
 
     def __init__(self, **kwargs: Any) -> None:
-        self._settings = _settings(kwargs)
-        s = self._settings
-        self.grid_map = resolve_map(s["map_name"], s["map_str"], s["map_options"], s["legend"])
-        self.config = ModelConfig.from_options(n_agents=s["n_agents"], **s["model"])
+        env_config, map_arguments, model_options = split_env_arguments(kwargs)
+        self.env_config: EnvConfig = env_config
+        s = env_config
+        self.grid_map = resolve_map(**map_arguments)
+        self.config = ModelConfig.from_options(**model_options)
         self.d_req = self.config.d_req if self.config.d_req is not None else self.grid_map.d_req
-        self.render_mode = s["render_mode"]
-        self.action_mode: str = s["action_mode"]
-        self.max_cycles: int = s["max_cycles"]
-        ticks = s["max_cycles"] if self.action_mode == "move" else s["max_ticks"]
+        self.render_mode = s.render_mode
+        self.action_mode: str = s.action_mode
+        self.max_cycles: int = s.max_cycles
+        ticks = s.max_cycles if s.moves else s.max_ticks
         self.max_ticks: int = 2**62 if ticks is None else ticks
         self.graph = build_graph(self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base)
-        moves = self.action_mode == "move"
+        moves = s.moves
         self.n_actions = len(Action) if moves else len(Choice)
         d_req = float(self.d_req) if self.d_req is not None else math.inf
         self._static = EnvStatic(
             sim=build_static(
                 self.graph, self.config, self.d_req,
                 controller=Controller.MOVES if moves else Controller.EXTERNAL,
-                sequential=s["sequential_decisions"],
+                sequential=s.sequential_decisions,
             ),
             obs=ObsParams(
                 float(self.config.b_max), d_req, self.config.n_range, self.config.t_s,
-                s["obs_radius"],
+                s.obs_radius,
             ),
         )  # fmt: skip
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
         self._capacity = math.ceil(window_ticks / self.config.window) + 1
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_agents)]
         self.agents: list[str] = []
-        self._obs_size = observation_size(s["obs_radius"], s["coarse_size"])
+        self._obs_size = observation_size(s.obs_radius, s.coarse_size)
         self._rng: np.random.Generator | None = None
         self._copy: EnvCopy | None = None
         self._batch: CopyBatch | None = None
@@ -215,7 +207,7 @@ class CCPPEnv(ParallelEnv):
     def observation_space(self, agent: str) -> gymnasium.spaces.Space:
         """The observation space (the same object for every call)."""
         box = gymnasium.spaces.Box(0.0, 1.0, (self._obs_size,), np.float32)
-        if self._settings["flat_observation"]:
+        if self.env_config.flat_observation:
             return box
         mask = gymnasium.spaces.Box(0, 1, (self.n_actions,), np.int8)
         return gymnasium.spaces.Dict({"observation": box, "action_mask": mask})
@@ -249,7 +241,7 @@ class CCPPEnv(ParallelEnv):
             episode=new_episode(static.sim, self.config, self._rng, self._capacity),
             rng=self._rng,
             obs_rng=self._rng if moves else self._obs_rng,  # move mode: one generator
-            coarse_map=init_coarse_map(self.graph, self._settings["coarse_size"]),
+            coarse_map=init_coarse_map(self.graph, self.env_config.coarse_size),
             observations=np.zeros((n, self._obs_size), dtype=np.float32),
             masks=np.zeros((n, self.n_actions), dtype=np.int8),
             flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
@@ -371,20 +363,20 @@ class CCPPEnv(ParallelEnv):
         return windows
 
     def _rewards(self, gains: np.ndarray) -> np.ndarray:
-        s = self._settings
+        s = self.env_config
         reward = gains[:, Gain.DIRT].copy()
-        if s["reward"] in ("paper", "dirt_energy"):
-            reward -= s["energy_weight"] * gains[:, Gain.ENERGY]
-        if s["reward"] == "paper":
-            reward -= s["requirement_penalty"] * gains[:, Gain.EXCESS]
-        if s["team_reward"]:
+        if s.reward in ("paper", "dirt_energy"):
+            reward -= s.energy_weight * gains[:, Gain.ENERGY]
+        if s.reward == "paper":
+            reward -= s.requirement_penalty * gains[:, Gain.EXCESS]
+        if s.team_reward:
             reward[:] = reward.mean()
         return reward
 
     def _observations(self) -> dict[str, Any]:
         # Rows of fresh arrays: what a caller keeps is never overwritten by a later step.
         obs, masks = self.copy.observations.copy(), self.copy.masks.copy()
-        if self._settings["flat_observation"]:
+        if self.env_config.flat_observation:
             return dict(zip(self.possible_agents, obs, strict=True))
         return {
             a: {"observation": o, "action_mask": m}
@@ -452,55 +444,3 @@ class CCPPEnv(ParallelEnv):
 
     def close(self) -> None:
         """Nothing to release (rendering opens no window)."""
-
-
-def _settings(kwargs: dict[str, Any]) -> dict[str, Any]:
-    """Split and validate the keyword arguments of the env."""
-    defaults: dict[str, Any] = {
-        "map_name": "b", "map_str": None, "map_options": None, "legend": None, "n_agents": 20,
-        "action_mode": "move", "max_cycles": 10_000, "render_mode": None,
-        "flat_observation": False, "reward": "paper", "energy_weight": 0.01,
-        "requirement_penalty": 1.0, "obs_radius": 5, "coarse_size": 8,
-        "sequential_decisions": False, "max_ticks": None, "team_reward": False,
-    }  # fmt: skip
-    fields = {f.name for f in dataclasses.fields(ModelConfig)}
-    unknown = sorted(set(kwargs) - set(ENV_ARGUMENTS) - fields)
-    if unknown:
-        raise TypeError(
-            f"unknown argument(s) {', '.join(unknown)}; the env takes {', '.join(ENV_ARGUMENTS)}"
-            " and any ModelConfig field"
-        )
-    settings = {**defaults, **{k: v for k, v in kwargs.items() if k in ENV_ARGUMENTS}}
-    settings["model"] = {k: v for k, v in kwargs.items() if k in fields - set(ENV_ARGUMENTS)}
-    if settings["action_mode"] not in ACTION_MODES:
-        raise ValueError(
-            f"action_mode={settings['action_mode']!r} is not valid; choose one of "
-            f"{', '.join(ACTION_MODES)}"
-        )
-    if settings["reward"] not in REWARDS:
-        raise ValueError(
-            f"reward={settings['reward']!r} is not valid; choose one of {', '.join(REWARDS)}"
-        )
-    if settings["render_mode"] not in (None, *RENDER_MODES):
-        raise ValueError(
-            f"render_mode={settings['render_mode']!r} is not valid; choose None or one of "
-            f"{', '.join(RENDER_MODES)}"
-        )
-    for name in ("max_cycles", "obs_radius", "coarse_size"):
-        value = settings[name]
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{name}={value!r} is not valid; it must be an integer >= 1")
-    for name in ("energy_weight", "requirement_penalty"):
-        value = settings[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
-            raise ValueError(f"{name}={value!r} is not valid; it must be a number >= 0")
-    if settings["max_ticks"] is not None:
-        value = settings["max_ticks"]
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"max_ticks={value!r} is not valid; it must be an integer >= 1")
-        if settings["action_mode"] == "move":
-            raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
-    for name in ("flat_observation", "sequential_decisions", "team_reward"):
-        if not isinstance(settings[name], bool):
-            raise TypeError(f"{name}={settings[name]!r} is not valid; use True or False")
-    return settings

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import ccpp_env
+from ccpp_env.checks import check_choice, check_int
 from ccpp_env.sweep.spec import TrialSpec
 from ccpp_env.sweep.store import ResultStore
 from ccpp_env.trial import TrialResult
@@ -55,10 +56,8 @@ def run_sweep(
         The counts of the sweep. Interrupted, it keeps every finished trial; rerun the same
         sweep to run only what is missing.
     """
-    if backend not in BACKENDS:
-        raise ValueError(f"backend={backend!r} is not valid; choose one of {', '.join(BACKENDS)}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers={workers!r} is not valid; it must be an integer >= 1")
+    check_choice("backend", backend, BACKENDS)
+    check_int("workers", workers)
     unique = list({spec.key: spec for spec in specs}.values())
     with ResultStore(db) as store:
         done = store.done_keys()

@@ -9,6 +9,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from ccpp_env.checks import check_choice, check_int
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES, ModelConfig
 from ccpp_env.maps import MAP_NAMES
 
@@ -40,12 +41,8 @@ class TrialSpec:
             strategy=self.strategy, regime=self.regime, n_agents=self.n_agents,
             **dict(self.options),
         )  # fmt: skip
-        if self.map_name not in MAP_NAMES:
-            raise ValueError(
-                f"map_name={self.map_name!r} is not valid; choose one of {', '.join(MAP_NAMES)}"
-            )
-        if isinstance(self.ticks, bool) or not isinstance(self.ticks, int) or self.ticks < 1:
-            raise ValueError(f"ticks={self.ticks!r} is not valid; it must be an integer >= 1")
+        check_choice("map_name", self.map_name, MAP_NAMES)
+        check_int("ticks", self.ticks)
 
     @property
     def return_mode(self) -> str:

@@ -1,0 +1,110 @@
+"""``EnvConfig``: the env's own arguments, one frozen dataclass validated on construction.
+
+``parallel_env(**kwargs)`` reads three kinds of keyword: the map's (``MAP_ARGUMENTS``), the
+env's (the fields of ``EnvConfig``) and the model's (``n_agents`` and every ``ModelConfig``
+field); ``split_env_arguments`` sorts them and names any other keyword in a ``TypeError``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from ccpp_env.checks import check_bool, check_choice, check_int, check_number
+from ccpp_env.config import ModelConfig
+
+ACTION_MODES = ("move", "strategy")
+RENDER_MODES = ("human", "rgb_array", "ansi")
+REWARDS = ("paper", "dirt", "dirt_energy")
+#: Keyword arguments that say which map to play (``ccpp_env.maps.resolve_map``).
+MAP_ARGUMENTS = ("map_name", "map_str", "map_options", "legend")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """What the PettingZoo env adds to the model: control, episode length, observations, rewards.
+
+    Every value is validated on construction; a bad one raises ``ValueError`` naming the
+    field (a non-boolean flag, ``TypeError``).
+    """
+
+    action_mode: str = "move"
+    """``move`` (one action per robot and tick) or ``strategy`` (the paper's decisions)."""
+    max_cycles: int = 10_000
+    """Env steps per episode."""
+    max_ticks: int | None = None
+    """Strategy mode: simulation ticks per episode (None: no limit but ``max_cycles``)."""
+    render_mode: str | None = None
+    """``human`` (prints the ANSI frame), ``rgb_array``, ``ansi`` or None."""
+    flat_observation: bool = False
+    """Observations without the action mask (the ``Box`` alone)."""
+    reward: str = "paper"
+    """``paper``, ``dirt`` or ``dirt_energy`` (see the env's Rewards)."""
+    energy_weight: float = 0.01
+    """Price of one unit of energy in the ``paper`` and ``dirt_energy`` rewards."""
+    requirement_penalty: float = 1.0
+    """Penalty per unit of max(0, D_t / D_req - 1) in the ``paper`` reward."""
+    team_reward: bool = False
+    """Every robot receives the fleet's mean reward."""
+    obs_radius: int = 5
+    """Radius r of the local observation window ((2r + 1)^2 cells)."""
+    coarse_size: int = 8
+    """Side c of the coarse EL map of the whole floor (c^2 blocks)."""
+    sequential_decisions: bool = False
+    """Strategy mode: one deciding robot per step, in the scripted agents' order."""
+
+    def __post_init__(self) -> None:
+        check_choice("action_mode", self.action_mode, ACTION_MODES)
+        check_choice("reward", self.reward, REWARDS)
+        check_choice("render_mode", self.render_mode, RENDER_MODES, none_ok=True)
+        for name in ("max_cycles", "obs_radius", "coarse_size"):
+            check_int(name, getattr(self, name))
+        check_int("max_ticks", self.max_ticks, none_ok=True)
+        if self.max_ticks is not None and self.action_mode == "move":
+            raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
+        for name in ("energy_weight", "requirement_penalty"):
+            check_number(name, getattr(self, name), minimum=0)
+        for name in ("flat_observation", "sequential_decisions", "team_reward"):
+            check_bool(name, getattr(self, name), error=TypeError)
+
+    @property
+    def moves(self) -> bool:
+        """Whether robots act every tick (``action_mode="move"``)."""
+        return self.action_mode == "move"
+
+
+ENV_FIELDS = tuple(f.name for f in dataclasses.fields(EnvConfig))
+MODEL_FIELDS = tuple(f.name for f in dataclasses.fields(ModelConfig))
+
+
+def split_env_arguments(
+    kwargs: dict[str, Any],
+) -> tuple[EnvConfig, dict[str, Any], dict[str, Any]]:
+    """(the env's config, the map's arguments, the model's options) of ``parallel_env``.
+
+    ``env_config=EnvConfig(...)`` may stand for the env's fields (then none of them may be
+    given one by one).
+
+    Raises:
+        TypeError: for an unknown keyword, or env fields beside ``env_config``.
+    """
+    known = {*MAP_ARGUMENTS, *ENV_FIELDS, *MODEL_FIELDS, "env_config"}
+    unknown = sorted(set(kwargs) - known)
+    if unknown:
+        raise TypeError(
+            f"unknown argument(s) {', '.join(unknown)}; the env takes "
+            f"{', '.join((*MAP_ARGUMENTS, *ENV_FIELDS))}, env_config and any ModelConfig field"
+        )
+    own = {k: v for k, v in kwargs.items() if k in ENV_FIELDS}
+    config = kwargs.get("env_config")
+    if config is not None:
+        if not isinstance(config, EnvConfig):
+            raise TypeError(f"env_config={config!r} is not valid; give an EnvConfig")
+        if own:
+            raise TypeError(f"give {', '.join(sorted(own))} in env_config, not beside it")
+    else:
+        config = EnvConfig(**own)
+    maps = {k: v for k, v in kwargs.items() if k in MAP_ARGUMENTS}
+    model = {"n_agents": 20, **{k: v for k, v in kwargs.items() if k in MODEL_FIELDS}}
+    return config, maps, model
