@@ -186,3 +186,27 @@ def test_module_runs_as_a_script():
     )
     assert done.returncode == 0, done.stderr
     assert "map b  strategy amtds-esc" in done.stdout and "D mean" in done.stdout
+
+
+def test_the_library_never_imports_the_baselines():
+    import subprocess
+    import sys
+
+    code = (
+        "import importlib, pkgutil, sys\n"
+        "import ccpp_env\n"
+        "for module in pkgutil.walk_packages(ccpp_env.__path__, 'ccpp_env.'):\n"
+        "    if module.name != 'ccpp_env.maps.__main__':\n"
+        "        importlib.import_module(module.name)\n"
+        "print(sorted(name for name in sys.modules if name.split('.')[0] == 'baselines'))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+def test_the_baselines_contribute_train_and_evaluate_through_entry_points(capsys):
+    names = [add.__name__ for add in cli.contributed_commands()]
+    assert names == ["add_evaluate", "add_train"]  # by entry-point name: evaluate, train
+    assert cli.main(["train", "--help"]) == 0
+    assert "--obs-radius" in capsys.readouterr().out

@@ -17,6 +17,7 @@ from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.world import Act, Battery, World
 from ccpp_env.planning.codes import FIRST_MOVE, Action, Mode, Stat, Trip
+from ccpp_env.planning.decisions import start_trip
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.paths import next_step
 
@@ -24,18 +25,6 @@ from ccpp_env.planning.paths import next_step
 @inline_kernel
 def _move_is_safe(graph: Graph, battery: float, b_cons: float, u: int) -> bool:
     return battery - b_cons >= b_cons * distance(graph, u, graph.base)
-
-
-@inline_kernel
-def _go_home(planner: np.record, stats: np.ndarray, i: int, base: int, kind: int) -> None:
-    planner.mode = Mode.TRAVEL
-    planner.target = base
-    planner.trip_kind = kind
-    planner.trip_strategy = -1
-    planner.trip_len = 0
-    planner.trip_dirt = 0
-    planner.trip_energy = 0.0
-    stats[i, Stat.FORCED_HOME if kind == Trip.HOME_BATTERY else Stat.RETURNS] += 1
 
 
 @kernel
@@ -61,10 +50,10 @@ def plan_moves(
         control.kinds[i], control.nodes[i] = Act.MOVE, pos
         if planner.mode == Mode.DECIDE:
             if pos != base and agent.battery <= params.b_cons * distance(graph, pos, base):
-                _go_home(planner, fleet.stats, i, base, Trip.HOME_BATTERY)
+                start_trip(planner, fleet, i, base, -1, Trip.HOME_BATTERY)
             elif action == Action.RETURN:
                 if pos != base:
-                    _go_home(planner, fleet.stats, i, base, Trip.HOME_RETURN)
+                    start_trip(planner, fleet, i, base, -1, Trip.HOME_RETURN)
                 else:
                     planner.mode = Mode.CHARGING
         if planner.mode == Mode.TRAVEL and pos == base:
