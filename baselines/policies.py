@@ -100,16 +100,16 @@ class ScriptedPolicy:
         return self._env.episode
 
     @property
-    def _static(self) -> Static:
-        assert self._env is not None, "call reset(env) first"
-        return self._env.static.sim
+    def _agent_static(self) -> Static:
+        """The env's constants with this agent's planner parameters."""
+        assert self._env is not None and self.params is not None, "call reset(env) first"
+        return self._env.static.sim._replace(params=self.params)
 
     def _checkpoint(self, i: int) -> Choice:
         """The Return test (Sec. 4.3.1); the env asks only when b < k_return B_max."""
-        e, s = self._episode, self._static
-        assert self.params is not None
+        e = self._episode
         now = int(e.world.clock[0])
-        if scripted_return(i, now, s.graph, e.world, e.fleet, self.params, self.rng):
+        if scripted_return(i, now, self._agent_static, e, self.rng):
             self.returned[i] = True
             return Choice.RETURN
         return Choice.NOOP
@@ -126,8 +126,8 @@ class ScriptedPolicy:
 
     def _decide(self, i: int, info: dict[str, Any]) -> Choice:
         """A decision, in the scripted agent's order of draws (``plan_fleet``)."""
-        env, e, s = self._env, self._episode, self._static
-        assert env is not None and self.params is not None
+        env, e = self._env, self._episode
+        assert env is not None
         self._learn(i)
         config, charged = env.config, info["charged"]
         pending = Check.NONE
@@ -142,9 +142,8 @@ class ScriptedPolicy:
         elif pending == Check.NONE and charged and self.use_wait:
             pending = Check.WAIT
         strategy, target, rest = scripted_decision(
-            i, int(e.world.clock[0]), pending, s.graph, s.rows, e.world, e.order, e.fleet,
-            self.q[i], self.params, self.rng,
-        )  # fmt: skip
+            i, int(e.world.clock[0]), pending, self._agent_static, e, self.q[i], self.rng
+        )
         if rest == Check.DOCK:
             self.docking[i], self.dock_left[i] = True, config.t_check - config.t_wait
             return Choice.WAIT

@@ -9,58 +9,21 @@ played by ``advance``.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 from ccpp_env.config import ModelConfig
-from ccpp_env.core.dirt import REMAINING, DirtState, arrive_dirt, init_dirt
+from ccpp_env.core.dirt import REMAINING, arrive_dirt, init_dirt
 from ccpp_env.core.graph import Graph, build_graph
 from ccpp_env.core.jit import borrow, kernel
-from ccpp_env.core.metrics import Metrics, accumulate_metrics, close_window, init_metrics
-from ccpp_env.core.visit_order import VisitOrder, init_visit_order
-from ccpp_env.core.world import Battery, World, init_world, step_world
+from ccpp_env.core.metrics import accumulate_metrics, close_window, init_metrics
+from ccpp_env.core.visit_order import init_visit_order
+from ccpp_env.core.world import Battery, init_world, step_world
 from ccpp_env.maps import GridMap
 from ccpp_env.planning.codes import Gain
 from ccpp_env.planning.controller import plan_fleet, record_tick
-from ccpp_env.planning.fleet import Control, Fleet, PlanParams, init_control, init_fleet
-from ccpp_env.planning.neighbourhood import ClassRows, build_class_rows
-
-
-class Static(NamedTuple):
-    """The constants of an episode: one map, one config, one controller.
-
-    Attributes:
-        graph: the graph and its P_v.
-        rows: the graph's nodes by dirt class and row (BNPS).
-        params: the planners' parameters (their ``controller`` says who decides).
-        battery: (B_max, B_cons, k_charge).
-    """
-
-    graph: Graph
-    rows: ClassRows
-    params: PlanParams
-    battery: Battery
-
-
-class Episode(NamedTuple):
-    """Everything a reset creates: the state of one running episode.
-
-    Attributes:
-        world: positions, batteries, visit times.
-        dirt: the dirt on every node and its counters.
-        order: the nodes by visit time, per dirt class (PGS).
-        fleet: the planners' memory.
-        metrics: D and C per window (eqs. 7-8).
-        control: the step's inputs (choices) and outputs (planned actions, gains).
-    """
-
-    world: World
-    dirt: DirtState
-    order: VisitOrder
-    fleet: Fleet
-    metrics: Metrics
-    control: Control
+from ccpp_env.planning.episode import Episode, Static
+from ccpp_env.planning.fleet import init_control, init_fleet
+from ccpp_env.planning.neighbourhood import build_class_rows
 
 
 def build_static(
@@ -134,9 +97,9 @@ def advance(
     Returns:
         (ticks completed, agents awaiting a choice).
     """
-    graph, rows, params, battery = borrow(static)
-    world, dirt, order, fleet, metrics, control = borrow(episode)
-    rng = borrow(rng)
+    static, episode, rng = borrow(static), borrow(episode), borrow(rng)
+    graph, rows, params, battery = static
+    world, dirt, order, fleet, metrics, control = episode
     played = 0
     while True:
         t = world.clock[0] + 1
@@ -146,7 +109,7 @@ def advance(
             arrive_dirt(dirt, t, rng)
             control.planned[:] = False
             control.tick_open[0] = True
-        waiting = plan_fleet(t, graph, rows, world, order, fleet, control, params, rng)
+        waiting = plan_fleet(t, static, episode, rng)
         if waiting > 0:
             return played, waiting
         energy = step_world(world, dirt, order, battery, control.kinds, control.nodes, t)

@@ -14,9 +14,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from ccpp_env.core.graph import Graph
 from ccpp_env.core.jit import inline_kernel, kernel
-from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import Act, World
 from ccpp_env.planning.codes import NO_CHOICE, Check, Choice, Controller, Mode, Stat, Trip
 from ccpp_env.planning.decisions import (
@@ -29,9 +27,9 @@ from ccpp_env.planning.decisions import (
     start_trip,
     take_choice,
 )
+from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.moves import plan_moves
-from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.paths import can_reach, next_step
 
 
@@ -87,23 +85,14 @@ def _arrive(i: int, planner: np.record, fleet: Fleet, control: Control, params: 
 
 
 @inline_kernel
-def _decide(
-    i: int,
-    now: int,
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    order: VisitOrder,
-    fleet: Fleet,
-    control: Control,
-    params: PlanParams,
-    rng: np.random.Generator,
-) -> int:
+def _decide(i: int, now: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:
     """Choose the next target and check it: battery, then the pending Wait or docking check.
 
     The strategy is AMTDS's choice (eq. 15), the fixed strategy, or an external choice; the
     energy-saving checks run eqs. (9)-(13) on the chosen target.
     """
+    graph, params = static.graph, static.params
+    world, fleet, control = episode.world, episode.fleet, episode.control
     agent, planner = world.agents[i], fleet.planners[i]
     pos = agent.position
     if params.controller == Controller.EXTERNAL:
@@ -120,14 +109,12 @@ def _decide(
         if not (is_strategy_choice(choice) or legal_return):
             control.kinds[i] = Act.MOVE  # no-op or illegal: stay one tick, decide again
             return Phase.PLANNED
-        strategy, target, kind = external_target(
-            choice, preset, i, now, graph, rows, world, order, fleet, params, rng
-        )
+        strategy, target, kind = external_target(choice, preset, i, now, static, episode, rng)
     else:
         pending, planner.pending = planner.pending, Check.NONE
         while True:
             strategy, target, rest = scripted_decision(
-                i, now, pending, graph, rows, world, order, fleet, fleet.q[i], params, rng
+                i, now, pending, static, episode, fleet.q[i], rng
             )
             if rest == Check.NONE:
                 break
@@ -153,18 +140,11 @@ def _decide(
 
 @kernel
 def _checkpoint(
-    i: int,
-    now: int,
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    order: VisitOrder,
-    fleet: Fleet,
-    control: Control,
-    params: PlanParams,
-    rng: np.random.Generator,
+    i: int, now: int, static: Static, episode: Episode, rng: np.random.Generator
 ) -> int:
     """The Return check after every T_check ticks of moving (Sec. 4.3.1)."""
+    graph, params = static.graph, static.params
+    world, fleet, control = episode.world, episode.fleet, episode.control
     agent, planner = world.agents[i], fleet.planners[i]
     external = params.controller == Controller.EXTERNAL
     low = agent.battery < params.k_return * params.b_max
@@ -176,11 +156,9 @@ def _checkpoint(
     while planner.next_check <= planner.moved_since_charge:
         planner.next_check += params.t_check
     if external and low and (is_strategy_choice(choice) or choice == Choice.RETURN):
-        strategy, target, kind = external_target(
-            choice, preset, i, now, graph, rows, world, order, fleet, params, rng
-        )
+        strategy, target, kind = external_target(choice, preset, i, now, static, episode, rng)
         start_trip(planner, fleet, i, target, strategy, kind)
-    elif not external and low and scripted_return(i, now, graph, world, fleet, params, rng):
+    elif not external and low and scripted_return(i, now, static, episode, rng):
         fleet.stats[i, Stat.RETURNS] += 1
         planner.target = graph.base
         planner.trip_kind = Trip.HOME_RETURN
@@ -190,18 +168,8 @@ def _checkpoint(
     return Phase.ON
 
 
-@kernel
-def plan_fleet(
-    t: int,
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    order: VisitOrder,
-    fleet: Fleet,
-    control: Control,
-    params: PlanParams,
-    rng: np.random.Generator,
-) -> int:
+@inline_kernel
+def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:
     """Plan tick t for every agent into ``control.kinds`` (``Act``) and ``control.nodes``.
 
     All agents plan before any moves, at time t - 1: from the state at the end of tick t - 1,
@@ -223,6 +191,8 @@ def plan_fleet(
     Returns:
         The number of agents awaiting a choice (0: every agent is planned for tick t).
     """
+    graph, params = static.graph, static.params
+    world, fleet, control = episode.world, episode.fleet, episode.control
     now = t - params.el_lag  # the decision time: t - 1 by default
     if params.controller == Controller.MOVES:
         plan_moves(now, graph, world, fleet, control, params, rng)
@@ -250,14 +220,14 @@ def plan_fleet(
         if phase == Phase.ON and planner.mode == Mode.TRAVEL and agent.position == planner.target:
             phase = _arrive(i, planner, fleet, control, params)
         if phase == Phase.ON and planner.mode == Mode.DECIDE:
-            phase = _decide(i, now, graph, rows, world, order, fleet, control, params, rng)
+            phase = _decide(i, now, static, episode, rng)
         if (
             phase == Phase.ON
             and params.use_return
             and planner.trip_kind == Trip.PATROL
             and planner.moved_since_charge >= planner.next_check
         ):
-            phase = _checkpoint(i, now, graph, rows, world, order, fleet, control, params, rng)
+            phase = _checkpoint(i, now, static, episode, rng)
         if phase == Phase.AWAITING:
             n_awaiting += 1
             if params.sequential:

@@ -32,6 +32,7 @@ from ccpp_env.planning.energy_saving import (
     past_rates,
     requirement_met,
 )
+from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.neighbourhood import ClassRows
@@ -123,22 +124,13 @@ def wants_to_save(
 
 @inline_kernel
 def scripted_decision(
-    i: int,
-    now: int,
-    pending: int,
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    order: VisitOrder,
-    fleet: Fleet,
-    q: np.ndarray,
-    params: PlanParams,
+    i: int, now: int, pending: int, static: Static, episode: Episode, q: np.ndarray,
     rng: np.random.Generator,
-) -> tuple[int, int, int]:
+) -> tuple[int, int, int]:  # fmt: skip
     """The paper's agent at a decision point (Fig. 1): its strategy, its target, and a rest.
 
     AMTDS chooses the strategy epsilon-greedily over ``q`` (eq. 15, Q(s) of agent i), a fixed
-    strategy is ``params.controller``; the strategy chooses the target. With a Wait or
+    strategy is ``static.params.controller``; the strategy chooses the target. With a Wait or
     docking test due (``pending``), the agent then tests the energy saving (eqs. 9-13) on
     that target, battery-checked (U_f needs it); right after the charge of a docking Return
     (``Check.DOCK_NOW``) it docks without a test.
@@ -149,6 +141,8 @@ def scripted_decision(
     """
     if pending == Check.DOCK_NOW:
         return -1, -1, Check.DOCK
+    graph, rows, params, _ = static
+    world, order, fleet = episode.world, episode.order, episode.fleet
     agent, planner = world.agents[i], fleet.planners[i]
     strategy = params.controller
     if Controller.AMTDS <= params.controller <= Controller.AMTDS_ESC:
@@ -168,17 +162,14 @@ def scripted_decision(
 
 @kernel
 def scripted_return(
-    i: int,
-    now: int,
-    graph: Graph,
-    world: World,
-    fleet: Fleet,
-    params: PlanParams,
-    rng: np.random.Generator,
+    i: int, now: int, static: Static, episode: Episode, rng: np.random.Generator
 ) -> bool:
     """The paper's Return test (Sec. 4.3.1) at a checkpoint with b < k_return B_max."""
+    graph, params, fleet = static.graph, static.params, episode.fleet
     target = fleet.planners[i].target
-    return params.use_return and wants_to_save(i, now, target, graph, world, fleet, params, rng)
+    return params.use_return and wants_to_save(
+        i, now, target, graph, episode.world, fleet, params, rng
+    )
 
 
 @inline_kernel
@@ -241,32 +232,25 @@ def start_trip(
 
 @inline_kernel
 def external_target(
-    choice: int,
-    preset: int,
-    i: int,
-    now: int,
-    graph: Graph,
-    rows: ClassRows,
-    world: World,
-    order: VisitOrder,
-    fleet: Fleet,
-    params: PlanParams,
+    choice: int, preset: int, i: int, now: int, static: Static, episode: Episode,
     rng: np.random.Generator,
-) -> tuple[int, int, int]:
+) -> tuple[int, int, int]:  # fmt: skip
     """(strategy, target, ``Trip``) for an external choice of R/PGS/RS/BNPS or RETURN.
 
     A ``preset`` target (>= 0) is one the caller already chose with this strategy (to test
     Wait on it first, as the paper's agent does); else the strategy chooses now.
     """
-    agent, planner = world.agents[i], fleet.planners[i]
+    graph, rows, params, _ = static
+    world = episode.world
+    agent, planner = world.agents[i], episode.fleet.planners[i]
     if choice == Choice.RETURN:
         return -1, graph.base, Trip.HOME_RETURN
     strategy = choice - CHOICE_OF_STRATEGY
     target = preset
     if target < 0:
         target = choose_target(
-            strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params,
-            rng,
+            strategy, i, now, graph, rows, world.agents, world.t_visit, episode.order, planner,
+            params, rng,
         )  # fmt: skip
     if not can_reach(graph, agent.battery, params.b_cons, agent.position, target):
         return strategy, graph.base, Trip.HOME_BATTERY

@@ -1,0 +1,53 @@
+"""The episode type: ``Static`` (what a map and a config fix) and ``Episode`` (a reset's state).
+
+``ccpp_env.simulation`` builds them (``build_static``, ``new_episode``) and plays them
+(``advance``); the planners take them whole.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from ccpp_env.core.dirt import DirtState
+from ccpp_env.core.graph import Graph
+from ccpp_env.core.metrics import Metrics
+from ccpp_env.core.visit_order import VisitOrder
+from ccpp_env.core.world import Battery, World
+from ccpp_env.planning.fleet import Control, Fleet, PlanParams
+from ccpp_env.planning.neighbourhood import ClassRows
+
+
+class Static(NamedTuple):
+    """The constants of an episode: one map, one config, one controller.
+
+    Attributes:
+        graph: the graph and its P_v.
+        rows: the graph's nodes by dirt class and row (BNPS).
+        params: the planners' parameters (their ``controller`` says who decides).
+        battery: (B_max, B_cons, k_charge).
+    """
+
+    graph: Graph
+    rows: ClassRows
+    params: PlanParams
+    battery: Battery
+
+
+class Episode(NamedTuple):
+    """Everything a reset creates: the state of one running episode.
+
+    Attributes:
+        world: positions, batteries, visit times.
+        dirt: the dirt on every node and its counters.
+        order: the nodes by visit time, per dirt class (PGS).
+        fleet: the planners' memory.
+        metrics: D and C per window (eqs. 7-8).
+        control: the step's inputs (choices) and outputs (planned actions, gains).
+    """
+
+    world: World
+    dirt: DirtState
+    order: VisitOrder
+    fleet: Fleet
+    metrics: Metrics
+    control: Control
