@@ -18,6 +18,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 import ccpp_env
+from ccpp_env.checks import check_choice
 from ccpp_env.cli_args import parse_args
 
 
@@ -33,6 +34,9 @@ class Args:
     """Env steps per measurement."""
     repeats: int = 3
     """Measurements per env; the best is reported."""
+    policy: str = "random"
+    """``random``: a random legal action per robot; ``first``: its first legal action (cheap;
+    in move mode every robot then stays at the base)."""
 
 
 class DoNothingEnv(ParallelEnv):
@@ -102,7 +106,9 @@ class MinimalEnv(DoNothingEnv):
         return self._fixed, self._zeros, self._false, self._false, self._empty
 
 
-def agent_steps_per_second(env: ParallelEnv, steps: int, repeats: int) -> tuple[float, int]:
+def agent_steps_per_second(
+    env: ParallelEnv, steps: int, repeats: int, policy: str = "random"
+) -> tuple[float, int]:
     """Best rate over ``repeats`` runs of ``steps`` steps, and the ticks of the last run."""
     best, ticks = 0.0, 0
     n = len(env.possible_agents)
@@ -113,11 +119,14 @@ def agent_steps_per_second(env: ParallelEnv, steps: int, repeats: int) -> tuple[
         for k in range(steps):
             if not env.agents:
                 observations, _ = env.reset(seed=repeat)
-            row = scores[k]
-            actions = {
-                a: int((row[i] * o["action_mask"]).argmax())
-                for i, (a, o) in enumerate(observations.items())
-            }
+            if policy == "first":
+                actions = {a: int(o["action_mask"].argmax()) for a, o in observations.items()}
+            else:
+                row = scores[k]
+                actions = {
+                    a: int((row[i] * o["action_mask"]).argmax())
+                    for i, (a, o) in enumerate(observations.items())
+                }
             observations, *_ = env.step(actions)
             done += len(actions)
         best = max(best, done / (time.perf_counter() - start))
@@ -127,15 +136,20 @@ def agent_steps_per_second(env: ParallelEnv, steps: int, repeats: int) -> tuple[
 
 def main() -> None:
     args = parse_args(Args, description=__doc__ or "")
-    print(f"map {args.map}, {args.agents} agents, {args.steps} steps x {args.repeats} repeats")
+    check_choice("policy", args.policy, ("random", "first"))
+    print(
+        f"map {args.map}, {args.agents} agents, {args.steps} steps x {args.repeats} repeats, "
+        f"{args.policy} legal actions"
+    )
     for mode in ("move", "strategy"):
         env = ccpp_env.parallel_env(
             map_name=args.map, n_agents=args.agents, action_mode=mode, max_cycles=10**9
         )
         agent_steps_per_second(env, 20, 1)  # compile or load the core
-        ours, ticks = agent_steps_per_second(env, args.steps, args.repeats)
-        base, _ = agent_steps_per_second(DoNothingEnv(env), args.steps, args.repeats)
-        floor, _ = agent_steps_per_second(MinimalEnv(env), args.steps, args.repeats)
+        measure = (args.steps, args.repeats, args.policy)
+        ours, ticks = agent_steps_per_second(env, *measure)
+        base, _ = agent_steps_per_second(DoNothingEnv(env), *measure)
+        floor, _ = agent_steps_per_second(MinimalEnv(env), *measure)
         per_step = 1e6 * args.agents / ours
         print(
             f"{mode:<8} ccpp_v0 {ours:>9.0f} agent-steps/s ({per_step:.1f} us/step, "
