@@ -95,8 +95,7 @@ class CCPPVecEnv(VecEnv):
         """Step every copy; reset the copies whose episode ended."""
         assert self._batch is not None, "call reset() before step()"
         n, copies = self.n_agents, len(self.envs)
-        actions = self._actions.reshape(copies, n).copy()
-        actions[(actions < 0) | (actions >= self._masks.shape[1])] = 0  # counts as action 0
+        actions = self._actions.reshape(copies, n)  # out of range counts as action 0
         ticks_left = np.array([env.ticks_left for env in self.envs], dtype=np.int64)
         played = self._batch.step(actions, ticks_left)
         rewards = np.empty(self.num_envs, dtype=np.float32)
@@ -104,8 +103,7 @@ class CCPPVecEnv(VecEnv):
         infos: list[dict[str, Any]] = []
         ended = []
         for k, env in enumerate(self.envs):
-            gains = env.copy.episode.control.gains
-            reward, truncated, info = env.conclude_step(gains, int(played[k]))
+            reward, truncated, info = env.conclude_step(int(played[k]))
             rewards[k * n : (k + 1) * n] = reward
             infos.extend(info)
             if truncated:

@@ -19,7 +19,7 @@ from numba.typed import List
 
 from ccpp_env.core.jit import kernel
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
-from ccpp_env.planning.codes import NO_CHOICE, Controller, Mode, Trip
+from ccpp_env.planning.codes import NO_CHOICE, Action, Choice, Controller, Gain, Mode, Trip
 from ccpp_env.planning.decisions import fill_choice_masks
 from ccpp_env.planning.moves import fill_move_masks
 from ccpp_env.simulation import Episode, Static, advance
@@ -35,13 +35,30 @@ class Flag(IntEnum):
 
 
 N_FLAGS = len(Flag)
+#: Both action spaces are Discrete(7): ``Action`` in move mode, ``Choice`` in strategy mode.
+N_ACTIONS = len(Action)
+assert len(Choice) == N_ACTIONS
+
+
+class RewardParams(NamedTuple):
+    """The reward of every robot and step (see the env's Rewards).
+
+    r_i = L(i) - ``energy_weight`` E(i) - ``requirement_penalty`` excess, summed over the
+    step's ticks; the weights are 0 where the reward leaves a term out; with ``team`` every
+    robot receives the fleet's mean.
+    """
+
+    energy_weight: float
+    requirement_penalty: float
+    team: bool
 
 
 class EnvStatic(NamedTuple):
-    """The constants of the env's episodes: the simulation's and the observation's."""
+    """The constants of the env's episodes: the simulation's, the observation's, the reward's."""
 
     sim: Static
     obs: ObsParams
+    reward: RewardParams
 
 
 class EnvCopy(NamedTuple):
@@ -56,6 +73,7 @@ class EnvCopy(NamedTuple):
         observations: (n, k) float32, written by every step.
         masks: (n, n_actions) int8, written by every step.
         flags: (n, N_FLAGS) bool, columns ``Flag``, written by every step.
+        rewards: (n,) float64 each robot's reward for the last step.
     """
 
     episode: Episode
@@ -65,6 +83,7 @@ class EnvCopy(NamedTuple):
     observations: np.ndarray
     masks: np.ndarray
     flags: np.ndarray
+    rewards: np.ndarray
 
 
 @kernel
@@ -98,6 +117,20 @@ def start_copy(statics: Sequence[EnvStatic], copies: Sequence[EnvCopy], k: int) 
 
 
 @kernel
+def _reward(params: RewardParams, gains: np.ndarray, rewards: np.ndarray) -> None:
+    total = 0.0
+    for i in range(rewards.shape[0]):
+        rewards[i] = (
+            gains[i, Gain.DIRT]
+            - params.energy_weight * gains[i, Gain.ENERGY]
+            - params.requirement_penalty * gains[i, Gain.EXCESS]
+        )
+        total += rewards[i]
+    if params.team:
+        rewards[:] = total / rewards.shape[0]
+
+
+@kernel
 def step_copies(
     statics: Sequence[EnvStatic],
     copies: Sequence[EnvCopy],
@@ -105,7 +138,7 @@ def step_copies(
     max_ticks: np.ndarray,
     played: np.ndarray,
 ) -> None:
-    """Step every copy k with ``actions[k]`` (n,), then observe it.
+    """Step every copy k with ``actions[k]`` (n,), then observe it; out of range is action 0.
 
     In move mode a step is one tick; in strategy mode the awaiting robots take their
     choices and the copy plays on to the next decision, at most ``max_ticks[k]`` ticks.
@@ -117,10 +150,14 @@ def step_copies(
         copy = copies[k]
         control, planners = copy.episode.control, copy.episode.fleet.planners
         for i in range(planners.shape[0]):
-            control.choices[i] = actions[k, i] if moves or planners[i].awaiting else NO_CHOICE
+            action = actions[k, i]
+            if action < 0 or action >= N_ACTIONS:
+                action = 0  # out of range: STAY or NOOP
+            control.choices[i] = action if moves or planners[i].awaiting else NO_CHOICE
         control.gains[:] = 0.0
         ticks = min(1, max_ticks[k]) if moves else max_ticks[k]
         played[k] = advance(static.sim, copy.episode, copy.rng, ticks)[0]
+        _reward(static.reward, control.gains, copy.rewards)
         observe_copy(static, copy, moves)
 
 

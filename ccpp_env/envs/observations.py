@@ -132,6 +132,12 @@ def observe(
             block = coarse_map.node_block[v]
             coarse_map.block_p_visit[block] += graph.p[v] * (world.t_visit[v] - seen[v])
             seen[v] = world.t_visit[v]
+    window, coarse = N_SCALARS, N_SCALARS + len(WINDOW_CHANNELS) * cells
+    for block in range(coarse_map.block_p.shape[0]):  # the same for every robot
+        count = coarse_map.block_count[block]
+        # Clamped: the running sum may round a block of EL 0 a hair below it.
+        total = max(0.0, t * coarse_map.block_p[block] - coarse_map.block_p_visit[block])
+        out[0, coarse + block] = _squash(total / count) if count > 0 else 0.0
     for i in range(n):
         agent, planner, row = world.agents[i], fleet.planners[i], out[i]
         pos = agent.position
@@ -149,7 +155,17 @@ def observe(
         row[Scalar.REQUIREMENT] = _squash(m * ev / d_req)  # 0 without a requirement (d_req = inf)
         u_s, u_l = past_rates(fleet.recent[i], planner.recent_count, t_s, fleet.recent.shape[1])
         row[Scalar.IMPORTANCE] = importance(u_s, 0.0, u_l)
-        k = N_SCALARS
+        if i > 0:
+            row[coarse:] = out[0, coarse:]
+        twin = -1  # a robot before i on the same node sees the same window (most share the base)
+        for j in range(i):
+            if world.agents[j].position == pos:
+                twin = j
+                break
+        if twin >= 0:
+            row[window:coarse] = out[twin, window:coarse]
+            continue
+        k = window
         for dr in range(-radius, radius + 1):
             for dc in range(-radius, radius + 1):
                 r, c = r0 + dr, c0 + dc
@@ -168,13 +184,4 @@ def observe(
                 v = world.agents[j].position
                 dr, dc = graph.rc[v, 0] - r0, graph.rc[v, 1] - c0
                 if abs(dr) <= radius and abs(dc) <= radius:
-                    row[N_SCALARS + cells + (dr + radius) * side + dc + radius] += 1.0 / max(
-                        n - 1, 1
-                    )
-        k += 2 * cells
-        for block in range(coarse_map.block_p.shape[0]):
-            count = coarse_map.block_count[block]
-            # Clamped: the running sum may round a block of EL 0 a hair below it.
-            total = max(0.0, t * coarse_map.block_p[block] - coarse_map.block_p_visit[block])
-            row[k] = _squash(total / count) if count > 0 else 0.0
-            k += 1
+                    row[window + cells + (dr + radius) * side + dc + radius] += 1.0 / max(n - 1, 1)

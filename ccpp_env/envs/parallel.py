@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from typing import Any
 
@@ -14,7 +15,7 @@ from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
 from ccpp_env.envs.config import RENDER_MODES, EnvConfig, split_env_arguments
-from ccpp_env.envs.copies import N_FLAGS, CopyBatch, EnvCopy, EnvStatic
+from ccpp_env.envs.copies import N_FLAGS, CopyBatch, EnvCopy, EnvStatic, RewardParams
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map
@@ -181,6 +182,11 @@ class CCPPEnv(ParallelEnv):
                 float(self.config.b_max), d_req, self.config.n_range, self.config.t_s,
                 s.obs_radius,
             ),
+            reward=RewardParams(
+                float(s.energy_weight) if s.reward in ("paper", "dirt_energy") else 0.0,
+                float(s.requirement_penalty) if s.reward == "paper" else 0.0,
+                s.team_reward,
+            ),
         )  # fmt: skip
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
         self._capacity = math.ceil(window_ticks / self.config.window) + 1
@@ -245,6 +251,7 @@ class CCPPEnv(ParallelEnv):
             observations=np.zeros((n, self._obs_size), dtype=np.float32),
             masks=np.zeros((n, self.n_actions), dtype=np.int8),
             flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
+            rewards=np.zeros(n),
         )
         self._batch = CopyBatch(static, [self._copy])
         self._batch.start(0)
@@ -261,16 +268,11 @@ class CCPPEnv(ParallelEnv):
         Agents missing from ``actions``, and actions out of range, count as action 0.
         """
         assert self._batch is not None and self._copy is not None, "call reset() before step()"
-        chosen = np.fromiter(
-            (actions.get(agent, 0) for agent in self.possible_agents),
-            dtype=np.int64,
-            count=self.config.n_agents,
-        )
-        chosen[(chosen < 0) | (chosen >= self.n_actions)] = 0
+        agents = self.possible_agents
+        chosen = np.fromiter(map(actions.get, agents, itertools.repeat(0)), np.int64, len(agents))
         self._max_ticks[0] = self.ticks_left
         played = self._batch.step(chosen[None], self._max_ticks)
-        reward, truncated, info = self.conclude_step(self._copy.episode.control.gains, played[0])
-        agents = self.possible_agents
+        reward, truncated, info = self.conclude_step(played[0])
         return (
             self._observations(),
             dict(zip(agents, reward.tolist(), strict=True)),
@@ -279,32 +281,27 @@ class CCPPEnv(ParallelEnv):
             dict(zip(agents, info, strict=True)),
         )
 
-    def conclude_step(
-        self, gains: np.ndarray, ticks: int
-    ) -> tuple[np.ndarray, bool, list[dict[str, Any]]]:
+    def conclude_step(self, ticks: int) -> tuple[np.ndarray, bool, list[dict[str, Any]]]:
         """The bookkeeping after the episode played a step: rewards, truncation, infos.
 
         ``step`` calls it; so does the vector env, which steps the episodes of all its copies
-        in one compiled call (``ccpp_env.envs.copies``).
+        in one compiled call (``ccpp_env.envs.copies``), which also computes the rewards.
 
         Args:
-            gains: (n, N_GAINS) per robot, columns ``Gain``: the dirt vacuumed, the energy
-                used and the excess max(0, D_t / D_req - 1), summed over the ticks played.
             ticks: ticks the step played.
 
         Returns:
             (rewards (n,), whether the episode is truncated, the info of each robot).
         """
         self._steps += 1
-        rewards = self._rewards(gains)
         tick = self.tick
         truncated = tick >= self.max_ticks or self._steps >= self.max_cycles
-        infos = self._infos(tick, int(ticks), self._new_windows(), gains)
+        infos = self._infos(tick, int(ticks), self._new_windows(), self.copy.episode.control.gains)
         if truncated:
             self.agents = []
         if self.render_mode == "human":
             self.render()
-        return rewards, truncated, infos
+        return self.copy.rewards, truncated, infos
 
     @property
     def ticks_left(self) -> int:
@@ -361,17 +358,6 @@ class CCPPEnv(ParallelEnv):
         if windows:
             self._last_window = windows[-1]
         return windows
-
-    def _rewards(self, gains: np.ndarray) -> np.ndarray:
-        s = self.env_config
-        reward = gains[:, Gain.DIRT].copy()
-        if s.reward in ("paper", "dirt_energy"):
-            reward -= s.energy_weight * gains[:, Gain.ENERGY]
-        if s.reward == "paper":
-            reward -= s.requirement_penalty * gains[:, Gain.EXCESS]
-        if s.team_reward:
-            reward[:] = reward.mean()
-        return reward
 
     def _observations(self) -> dict[str, Any]:
         # Rows of fresh arrays: what a caller keeps is never overwritten by a later step.
