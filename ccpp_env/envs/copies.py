@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from numba.typed import List
 
+from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.jit import kernel
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
 from ccpp_env.planning.codes import NO_CHOICE, Action, Choice, Controller, Gain, Mode, Trip
@@ -35,6 +36,17 @@ class Flag(IntEnum):
 
 
 N_FLAGS = len(Flag)
+
+
+class Status(IntEnum):
+    """Entries of ``EnvCopy.status``: what the env's bookkeeping reads after a step."""
+
+    TICK = 0  #: the last completed tick
+    WINDOWS = 1  #: D/C windows closed so far
+    DIRT = 2  #: dirt on the floor now, D_t
+
+
+N_STATUS = len(Status)
 #: Both action spaces are Discrete(7): ``Action`` in move mode, ``Choice`` in strategy mode.
 N_ACTIONS = len(Action)
 assert len(Choice) == N_ACTIONS
@@ -74,6 +86,7 @@ class EnvCopy(NamedTuple):
         masks: (n, n_actions) int8, written by every step.
         flags: (n, N_FLAGS) bool, columns ``Flag``, written by every step.
         rewards: (n,) float64 each robot's reward for the last step.
+        status: (N_STATUS,) int64, entries ``Status``, written by every step.
     """
 
     episode: Episode
@@ -84,6 +97,7 @@ class EnvCopy(NamedTuple):
     masks: np.ndarray
     flags: np.ndarray
     rewards: np.ndarray
+    status: np.ndarray
 
 
 @kernel
@@ -96,6 +110,9 @@ def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
         fill_move_masks(graph, world, fleet, sim.battery, copy.masks)
     else:
         fill_choice_masks(world, fleet, graph.base, sim.battery.b_max, copy.masks)
+    copy.status[Status.TICK] = world.clock[0]
+    copy.status[Status.WINDOWS] = episode.metrics.window[0].n_closed
+    copy.status[Status.DIRT] = episode.dirt.counters[REMAINING]
     for i in range(fleet.planners.shape[0]):
         planner, flags = fleet.planners[i], copy.flags[i]
         travel = planner.mode == Mode.TRAVEL

@@ -12,10 +12,17 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from ccpp_env.config import ModelConfig
-from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import build_graph
 from ccpp_env.envs.config import RENDER_MODES, EnvConfig, split_env_arguments
-from ccpp_env.envs.copies import N_FLAGS, CopyBatch, EnvCopy, EnvStatic, RewardParams
+from ccpp_env.envs.copies import (
+    N_FLAGS,
+    N_STATUS,
+    CopyBatch,
+    EnvCopy,
+    EnvStatic,
+    RewardParams,
+    Status,
+)
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map
@@ -196,7 +203,8 @@ class CCPPEnv(ParallelEnv):
         self._rng: np.random.Generator | None = None
         self._copy: EnvCopy | None = None
         self._batch: CopyBatch | None = None
-        self._max_ticks = np.zeros(1, dtype=np.int64)
+        self._max_ticks = np.ones(1, dtype=np.int64)
+        self._moves = moves
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -252,6 +260,7 @@ class CCPPEnv(ParallelEnv):
             masks=np.zeros((n, self.n_actions), dtype=np.int8),
             flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
             rewards=np.zeros(n),
+            status=np.zeros(N_STATUS, dtype=np.int64),
         )
         self._batch = CopyBatch(static, [self._copy])
         self._batch.start(0)
@@ -259,7 +268,7 @@ class CCPPEnv(ParallelEnv):
         self._steps = 0
         self._last_window: tuple[float | None, float | None] = (None, None)
         self.agents = self.possible_agents[:]
-        infos = self._infos(self.tick, 0, [], self._copy.episode.control.gains)
+        infos = self._infos(self.tick, 0, [], int(self._copy.status[Status.DIRT]))
         return self._observations(), dict(zip(self.possible_agents, infos, strict=True))
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -270,7 +279,8 @@ class CCPPEnv(ParallelEnv):
         assert self._batch is not None and self._copy is not None, "call reset() before step()"
         agents = self.possible_agents
         chosen = np.fromiter(map(actions.get, agents, itertools.repeat(0)), np.int64, len(agents))
-        self._max_ticks[0] = self.ticks_left
+        if not self._moves:  # a move step is one tick, and the episode has one left
+            self._max_ticks[0] = self.ticks_left
         played = self._batch.step(chosen[None], self._max_ticks)
         reward, truncated, info = self.conclude_step(played[0])
         return (
@@ -294,14 +304,15 @@ class CCPPEnv(ParallelEnv):
             (rewards (n,), whether the episode is truncated, the info of each robot).
         """
         self._steps += 1
-        tick = self.tick
+        copy = self.copy
+        tick, closed, dirt = copy.status.tolist()
         truncated = tick >= self.max_ticks or self._steps >= self.max_cycles
-        infos = self._infos(tick, int(ticks), self._new_windows(), self.copy.episode.control.gains)
+        infos = self._infos(tick, int(ticks), self._new_windows(closed), dirt)
         if truncated:
             self.agents = []
         if self.render_mode == "human":
             self.render()
-        return self.copy.rewards, truncated, infos
+        return copy.rewards, truncated, infos
 
     @property
     def ticks_left(self) -> int:
@@ -327,7 +338,7 @@ class CCPPEnv(ParallelEnv):
     @property
     def tick(self) -> int:
         """Ticks played in this episode."""
-        return int(self.episode.world.clock[0])
+        return int(self.copy.status[Status.TICK])
 
     @property
     def world(self) -> Any:
@@ -347,9 +358,8 @@ class CCPPEnv(ParallelEnv):
         """
         self.episode.control.presets[agent] = target
 
-    def _new_windows(self) -> list[tuple[float, float]]:
+    def _new_windows(self, closed: int) -> list[tuple[float, float]]:
         metrics = self.episode.metrics
-        closed = int(metrics.window[0]["n_closed"])
         windows = [
             (float(metrics.D[k % len(metrics.D)]), float(metrics.C[k % len(metrics.C)]))
             for k in range(self._windows_seen, closed)
@@ -370,15 +380,15 @@ class CCPPEnv(ParallelEnv):
         }
 
     def _infos(
-        self, tick: int, ticks: int, windows: list[tuple[float, float]], gains: np.ndarray
+        self, tick: int, ticks: int, windows: list[tuple[float, float]], dirt: int
     ) -> list[dict[str, Any]]:
         d, c = self._last_window
         common = {
             "tick": tick, "ticks": ticks, "window_closed": bool(windows), "windows": windows,
-            "D": d, "C": c, "dirt": int(self.episode.dirt.counters[REMAINING]),
+            "D": d, "C": c, "dirt": dirt,
         }  # fmt: skip
         infos = []
-        energy = gains[:, Gain.ENERGY].tolist()
+        energy = self.copy.episode.control.gains[:, Gain.ENERGY].tolist()
         for (forced, deciding, checkpoint, charged), used in zip(
             self.copy.flags.tolist(), energy, strict=True
         ):
