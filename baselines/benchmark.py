@@ -1,10 +1,11 @@
 """Scripted-baseline benchmark: the paper's five strategies on one map, D and C side by side.
 
 Runs R, PGS, RS, BNPS and AMTDS/ESC under the usual and Return regimes (Sec. 5.2) for a short
-trial each and prints mean D (eq. 7, with D/D_req) and mean C (eq. 8, against the theoretical
-15 for 20 agents) over the windows after a warm-up: every agent leaves the base at tick 1 with
-a full battery, and the fleet needs some 20,000 ticks to lose that rhythm. ``make demo`` runs it
-with the defaults below.
+trial each and prints mean D (eq. 7, with D/D_req and the share of windows within D_req) and
+mean C (eq. 8, with the saving against C_ref = n B_cons / (1 + k_charge B_cons), 15 for 20
+agents) over the windows after the burn-in: every agent leaves the base at tick 1 with a full
+battery, and the fleet needs some 20,000 ticks to lose that rhythm. ``make demo`` runs it with
+the defaults below.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 
 import ccpp_env
 from ccpp_env.cli_args import parse_args
+from ccpp_env.trial import default_warmup
 
 
 @dataclass(frozen=True)
@@ -29,8 +31,9 @@ class Args:
     """Comma-separated regimes (usual, return, wait, both)."""
     ticks: int = 100_000
     """Ticks per trial (the paper's trials have 500,000)."""
-    warmup: int = 20_000
-    """Ticks at the start left out of the means (a multiple of the 100-tick window)."""
+    warmup: int = -1
+    """Burn-in in ticks, left out of the means (-1: the package's default, a tenth of a trial
+    up to 50,000 ticks)."""
     seeds: int = 2
     """Seeds per cell; the table shows means over them."""
     agents: int = 20
@@ -42,12 +45,15 @@ class Args:
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the benchmark and print its table."""
     args = parse_args(Args, argv, description=__doc__ or "")
+    warmup = default_warmup(args.ticks) if args.warmup < 0 else args.warmup
     start = time.perf_counter()
     print(
         f"map {args.map}, {args.agents} agents, {args.ticks} ticks x {args.seeds} seeds per cell;"
-        f" means over ticks {args.warmup}-{args.ticks}"
+        f" means after a burn-in of {warmup} ticks"
     )
-    header = f"{'strategy':<10} {'regime':<7} {'D':>9} {'D/D_req':>8} {'C':>7} {'C/15':>6}"
+    header = (
+        f"{'strategy':<10} {'regime':<7} {'D':>9} {'D/D_req':>8} {'met':>5} {'C':>7} {'saving':>7}"
+    )
     print(header)
     print("-" * len(header))
     for strategy in args.strategies.split(","):
@@ -61,15 +67,18 @@ def main(argv: Sequence[str] | None = None) -> None:
                     seed,
                     args.agents,
                     return_mode=args.return_mode,
+                    warmup=warmup,
                 )  # fmt: skip
                 for seed in range(args.seeds)
             ]
-            skip = args.warmup // 100
-            d = sum(float(r.D[skip:].mean()) for r in results) / len(results)
-            c = sum(float(r.C[skip:].mean()) for r in results) / len(results)
+            d = sum(r.D_mean for r in results) / len(results)
+            c = sum(r.C_mean for r in results) / len(results)
+            met = sum(r.met_share or 0.0 for r in results) / len(results)
+            saving = sum(r.saving for r in results) / len(results)
             d_req = results[0].d_req or float("nan")
             print(
-                f"{strategy:<10} {regime:<7} {d:>9.1f} {d / d_req:>8.3f} {c:>7.2f} {c / 15:>6.3f}"
+                f"{strategy:<10} {regime:<7} {d:>9.1f} {d / d_req:>8.3f} {met:>5.2f} {c:>7.2f}"
+                f" {saving:>7.1%}"
             )
     print(f"done in {time.perf_counter() - start:.1f} s (first call includes compilation)")
 

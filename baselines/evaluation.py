@@ -22,7 +22,7 @@ import numpy as np
 import ccpp_env
 from baselines.recipes import episode_length
 from ccpp_env.checks import check_choice, check_int
-from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.config import BNPS_UPDATES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import REWARDS
 from ccpp_env.maps import MAP_NAMES
 
@@ -50,6 +50,9 @@ class EvalSpec:
     energy_weight: float = 0.01
     requirement_penalty: float = 1.0
     deterministic: bool | None = None
+    bnps_update: str = "every"
+    """BNPS's threshold rule (``ModelConfig.bnps_update``): ``fallback`` replays the scores
+    made before BNPS was revised."""
 
     def __post_init__(self) -> None:
         if not self.scripted and not Path(self.policy).is_file():
@@ -58,7 +61,8 @@ class EvalSpec:
                 f"({', '.join(STRATEGIES)}) or the path of a model.zip"
             )
         for name, allowed in (("map", MAP_NAMES), ("regime", REGIMES),
-                              ("return_mode", RETURN_MODES), ("reward", REWARDS)):  # fmt: skip
+                              ("return_mode", RETURN_MODES), ("reward", REWARDS),
+                              ("bnps_update", BNPS_UPDATES)):  # fmt: skip
             check_choice(name, getattr(self, name), allowed)
         for name, low in (("seed", 0), ("ticks", 1), ("warmup", 0), ("n_agents", 1)):
             check_int(name, getattr(self, name), low)
@@ -100,15 +104,16 @@ class EvalSpec:
 
 
 def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
-    reward = {"reward": spec.reward, "energy_weight": spec.energy_weight,
-              "requirement_penalty": spec.requirement_penalty}  # fmt: skip
+    options = {"reward": spec.reward, "energy_weight": spec.energy_weight,
+               "requirement_penalty": spec.requirement_penalty,
+               "bnps_update": spec.bnps_update}  # fmt: skip
     if spec.scripted:
         from baselines.policies import ScriptedPolicy
 
         env = ccpp_env.parallel_env(
             map_name=spec.map, n_agents=spec.n_agents, action_mode="strategy",
             **episode_length("strategy", spec.ticks), sequential_decisions=True,
-            return_mode=spec.return_mode, **reward,
+            return_mode=spec.return_mode, **options,
         )  # fmt: skip
         return ScriptedPolicy(spec.policy, spec.regime, spec.return_mode), env
     import torch
@@ -118,7 +123,7 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
     torch.manual_seed(spec.seed)  # the draws of a sampling policy
     policy = load_policy(spec.policy, deterministic=spec.deterministic)
     length = episode_length(policy.recipe.action_mode, spec.ticks)
-    env = policy.make_env(map_name=spec.map, n_agents=spec.n_agents, **length, **reward)
+    env = policy.make_env(map_name=spec.map, n_agents=spec.n_agents, **length, **options)
     return policy, env
 
 

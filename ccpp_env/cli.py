@@ -32,7 +32,7 @@ from ccpp_env.cli_options import (
 from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.sweep.cli import add_report, add_sweep
-from ccpp_env.trial import run_trial
+from ccpp_env.trial import default_warmup, run_trial
 
 
 def add_run(commands: argparse._SubParsersAction) -> None:
@@ -59,6 +59,11 @@ def add_run(commands: argparse._SubParsersAction) -> None:
         "--ticks", type=int, default=500_000, help="ticks to simulate (default: 500000)"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the trial (default: 0)")
+    parser.add_argument(
+        "--warmup", type=int, default=None, metavar="TICKS",
+        help="burn-in: the means are over the windows after it (default: 50000, or a tenth "
+        "of a shorter trial)",
+    )  # fmt: skip
     parser.add_argument(
         "--no-progress", action="store_true", help="no progress bar (shown from 100000 ticks)"
     )
@@ -88,6 +93,7 @@ def run_command(args: argparse.Namespace) -> int:
         args.map or "b",
         ticks=args.ticks,
         seed=args.seed,
+        warmup=default_warmup(args.ticks) if args.warmup is None else args.warmup,
         map_str=map_str,
         map_options=map_options,
         progress=not args.no_progress and args.ticks >= 100_000,
@@ -104,8 +110,15 @@ def run_command(args: argparse.Namespace) -> int:
         "ticks": result.ticks,
         "seed": result.seed,
         "d_req": result.d_req,
+        "warmup": result.warmup,
         "D_mean": result.D_mean,
         "C_mean": result.C_mean,
+        "met_share": result.met_share,
+        "c_reference": result.c_reference,
+        "saving": result.saving,
+        "D_tail": result.tail[0],
+        "C_tail": result.tail[1],
+        "theta": [None if t != t else t for t in result.theta.tolist()],
         "dirt_arrived": result.dirt_arrived,
         "dirt_vacuumed": result.dirt_vacuumed,
         "dirt_remaining": result.dirt_remaining,

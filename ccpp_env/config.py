@@ -36,6 +36,7 @@ REQUIREMENT_SCALES = ("total", "per_node")
 CONTRIBUTION_TICKS = ("moving", "all")
 SAMPLINGS = ("distinct", "replacement")
 EL_TIMES = {"decision": 1, "tick": 0}
+BNPS_UPDATES = ("every", "fallback")
 
 #: The allowed values of every string option (used by validation and by the command line).
 CHOICES: dict[str, tuple[str, ...]] = {
@@ -50,6 +51,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "rs_sample": SAMPLINGS,
     "requirement_sample": SAMPLINGS,
     "el_time": tuple(EL_TIMES),
+    "bnps_update": BNPS_UPDATES,
 }
 
 
@@ -113,6 +115,9 @@ class ModelConfig:
     """[recon] RS draws its N_rep nodes with ``replacement`` or as ``distinct`` nodes."""
     bnps_learn_zero: bool = False
     """[recon] whether an EL of 0 may set or update the BNPS threshold (it would fix it at 0)."""
+    bnps_update: str = "every"
+    """[recon] BNPS's theta learns from ``every`` chosen target, or only from PGS ``fallback``s
+    (the earlier reading; it locks theta at the value of the first ticks for the whole run)."""
     path_rule: str = "gpg"
     """[recon] ``gpg``: dirtiest shortest-path neighbour; ``shortest``: any shortest path."""
     requirement_scale: str = "total"
@@ -184,6 +189,7 @@ class ModelConfig:
             bnps_alpha=float(self.bnps_alpha),
             d_th=self.d_th,
             bnps_learn_zero=self.bnps_learn_zero,
+            bnps_every=self.bnps_update == "every",
             epsilon=float(self.epsilon),
             q_alpha=float(self.q_alpha),
             update_on_forced=self.update_on_forced,

@@ -22,6 +22,13 @@ TARGET_STRATEGIES = ("r", "pgs", "rs", "bnps")
 
 #: Ticks per jitted call when a progress bar is shown.
 _CHUNK = 10_000
+#: The burn-in of a 500,000-tick trial; shorter trials skip their first tenth.
+WARMUP_TICKS = 50_000
+
+
+def default_warmup(ticks: int) -> int:
+    """The burn-in stated next to every mean: 50,000 ticks, or a tenth of a shorter trial."""
+    return min(WARMUP_TICKS, ticks // 10)
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +52,9 @@ class TrialResult:
         seed: the seed.
         ticks: ticks played.
         d_req: the requirement D_req in force (None for a map without one in the usual regime).
+        theta: (n_agents,) each agent's final BNPS threshold (NaN where never set).
+        warmup: the burn-in in ticks: ``D_mean``, ``C_mean``, ``met_share`` and ``saving``
+            are over the windows that start after it (``D`` and ``C`` stay whole).
         seconds: wall-clock time of the simulation (compilation excluded).
     """
 
@@ -62,6 +72,8 @@ class TrialResult:
     seed: int
     ticks: int
     d_req: float | None
+    theta: np.ndarray
+    warmup: int
     seconds: float = field(compare=False)
 
     def __eq__(self, other: object) -> bool:
@@ -69,7 +81,7 @@ class TrialResult:
         if not isinstance(other, TrialResult):
             return NotImplemented
         return all(
-            np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            np.array_equal(getattr(self, f.name), getattr(other, f.name), equal_nan=True)
             if isinstance(getattr(self, f.name), np.ndarray)
             else getattr(self, f.name) == getattr(other, f.name)
             for f in fields(self)
@@ -79,26 +91,59 @@ class TrialResult:
     __hash__ = None  # type: ignore[assignment]  # mutable arrays inside
 
     @property
+    def measured(self) -> slice:
+        """The windows after the burn-in: those that start at or after ``warmup``."""
+        return slice(-(-self.warmup // self.config.window), None)
+
+    @property
     def D_mean(self) -> float:  # noqa: N802 - the paper's symbol
-        """Mean of D over all windows."""
-        return float(np.mean(self.D))
+        """Mean of D over the windows after the burn-in."""
+        return float(np.mean(self.D[self.measured]))
 
     @property
     def C_mean(self) -> float:  # noqa: N802 - the paper's symbol
-        """Mean of C over all windows."""
-        return float(np.mean(self.C))
+        """Mean of C over the windows after the burn-in."""
+        return float(np.mean(self.C[self.measured]))
+
+    @property
+    def met_share(self) -> float | None:
+        """Share of the windows after the burn-in with D <= D_req (None without a D_req)."""
+        if self.d_req is None:
+            return None
+        return float(np.mean(self.D[self.measured] <= self.d_req))
+
+    @property
+    def c_reference(self) -> float:
+        """C_ref = n B_cons / (1 + k_charge B_cons): energy per tick without resting (15 here)."""
+        cfg = self.config
+        return cfg.n_agents * cfg.b_cons / (1.0 + cfg.k_charge * cfg.b_cons)
+
+    @property
+    def saving(self) -> float:
+        """1 - C_mean / C_ref: the share of the no-saving energy the fleet did not spend."""
+        return 1.0 - self.C_mean / self.c_reference
+
+    @property
+    def tail(self) -> tuple[float, float]:
+        """(D, C) means over the last fifth of the windows: they show a regime not yet settled."""
+        start = len(self.D) - max(1, len(self.D) // 5)
+        return float(np.mean(self.D[start:])), float(np.mean(self.C[start:]))
 
     def summary(self) -> str:
         """A few human-readable lines."""
         cfg = self.config
-        req = (
-            f" (D_req {self.d_req:g}, D/D_req {self.D_mean / self.d_req:.3f})" if self.d_req else ""
-        )
+        req = ""
+        if self.d_req:
+            req = (f" (D_req {self.d_req:g}, D/D_req {self.D_mean / self.d_req:.3f}, met in "
+                   f"{100 * (self.met_share or 0.0):.0f}% of windows)")  # fmt: skip
+        tail_d, tail_c = self.tail
         lines = [
             f"map {self.map_name}  strategy {cfg.strategy}  regime {cfg.regime}"
             + (f" ({cfg.return_mode})" if cfg.regime == "return" else "")
             + f"  agents {cfg.n_agents}  ticks {self.ticks}  seed {self.seed}",
-            f"D mean {self.D_mean:.2f}{req}   C mean {self.C_mean:.3f} (theory 15 for 20 agents)",
+            f"after a burn-in of {self.warmup} ticks: D mean {self.D_mean:.2f}{req}",
+            f"C mean {self.C_mean:.3f} (C_ref {self.c_reference:g}: saving "
+            f"{100 * self.saving:.1f}%)   last fifth: D {tail_d:.2f}, C {tail_c:.3f}",
             f"dirt arrived {self.dirt_arrived}  vacuumed {self.dirt_vacuumed}  "
             f"remaining {self.dirt_remaining}   energy {self.energy:.0f}",
             "selections " + "  ".join(f"{k} {v}" for k, v in self.selections.items()),
@@ -119,6 +164,7 @@ def run_trial(
     map_str: str | None = None,
     map_options: Mapping[str, Any] | None = None,
     legend: Mapping[str, float] | None = None,
+    warmup: int = 0,
     progress: bool = False,
     **options: Any,
 ) -> TrialResult:
@@ -135,6 +181,8 @@ def run_trial(
         map_str: an ASCII map (see ``ccpp_env.maps``) to use instead of a paper map.
         map_options: layout options of the paper map (e.g. ``{"share": 0.5}`` for map a).
         legend: extra dirt symbols of ``map_str`` and their P_v (e.g. ``{"k": 0.002}``).
+        warmup: burn-in in ticks (0 <= warmup < ticks): the means are over the windows
+            that start after it; ``default_warmup(ticks)`` is the package's convention.
         progress: show a progress bar (tqdm) on stderr.
         **options: any other field of :class:`ccpp_env.config.ModelConfig`, e.g.
             ``return_mode="dock"`` or ``d_req=500``.
@@ -149,7 +197,10 @@ def run_trial(
     check_int("ticks", ticks)
     check_int("seed", seed, 0)
     check_int("n_agents", n_agents)
-    ticks, seed, n_agents = int(ticks), int(seed), int(n_agents)
+    check_int("warmup", warmup, 0)
+    ticks, seed, n_agents, warmup = int(ticks), int(seed), int(n_agents), int(warmup)
+    if warmup >= ticks:
+        raise ValueError(f"warmup={warmup} is not valid; it must be less than ticks={ticks}")
     config = ModelConfig.from_options(
         strategy=strategy, regime=regime, n_agents=n_agents, **options
     )
@@ -171,10 +222,12 @@ def run_trial(
         sim.run(ticks)
     sim.close()
     seconds = time.perf_counter() - start
-    return _result(sim, grid_map, seed, seconds)
+    return _result(sim, grid_map, seed, warmup, seconds)
 
 
-def _result(sim: Simulation, grid_map: GridMap, seed: int, seconds: float) -> TrialResult:
+def _result(
+    sim: Simulation, grid_map: GridMap, seed: int, warmup: int, seconds: float
+) -> TrialResult:
     fleet = sim.episode.fleet
     stats = fleet.stats.sum(axis=0)
     action_columns = {
@@ -205,6 +258,8 @@ def _result(sim: Simulation, grid_map: GridMap, seed: int, seconds: float) -> Tr
         seed=seed,
         ticks=sim.t,
         d_req=sim.d_req,
+        theta=fleet.planners["theta"].copy(),
+        warmup=warmup,
         seconds=seconds,
     )
 
@@ -217,4 +272,7 @@ def _window_lengths(sim: Simulation, n_windows: int) -> np.ndarray:
     return lengths
 
 
-__all__ = ["STRATEGIES", "TARGET_STRATEGIES", "TrialResult", "run_trial"]
+__all__ = [
+    "STRATEGIES", "TARGET_STRATEGIES", "WARMUP_TICKS", "TrialResult", "default_warmup",
+    "run_trial",
+]  # fmt: skip

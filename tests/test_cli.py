@@ -56,8 +56,10 @@ def test_run_prints_the_summary(capsys):
 
 def test_json_matches_run_trial_exactly(capsys):
     data = run_json(capsys, "--ticks", "500", "--seed", "3", "--strategy", "pgs", "--agents", "5")
-    result = ccpp_env.run_trial("b", "pgs", "usual", 500, 3, 5)
-    assert data["D_mean"] == result.D_mean and data["C_mean"] == result.C_mean
+    result = ccpp_env.run_trial("b", "pgs", "usual", 500, 3, 5, warmup=50)  # a tenth
+    assert data["warmup"] == 50 and data["D_mean"] == result.D_mean
+    assert data["C_mean"] == result.C_mean and data["met_share"] == result.met_share
+    assert data["saving"] == result.saving and data["c_reference"] == 5 * 3 / 4
     assert data["dirt_arrived"] == result.dirt_arrived
     assert data["selections"] == dict(result.selections)
     assert data["config"] == dataclasses.asdict(result.config)
@@ -81,14 +83,20 @@ def test_model_options_reach_the_config(capsys, map_file):
     assert config["n_g"] == 3 and config["k_return"] == 0.5
     options = {"d_req": 0.5, "return_mode": "dock", "rs_include_self": True, "n_g": 3}
     result = ccpp_env.run_trial(
-        map_str=TINY_MAP, regime="return", ticks=500, n_agents=2, k_return=0.5, **options
+        map_str=TINY_MAP,
+        regime="return",
+        ticks=500,
+        n_agents=2,
+        k_return=0.5,
+        warmup=50,
+        **options,
     )
     assert data["D_mean"] == result.D_mean
 
 
 def test_map_options_reach_the_layout(capsys):
     data = run_json(capsys, "--map", "a", "--map-option", "share=0.5", "--ticks", "300")
-    result = ccpp_env.run_trial("a", ticks=300, map_options={"share": 0.5})
+    result = ccpp_env.run_trial("a", ticks=300, map_options={"share": 0.5}, warmup=30)
     assert data["D_mean"] == result.D_mean
 
 

@@ -1,7 +1,9 @@
 """Pinned metrics of every scripted baseline on fixed seeds (map b, 20,000 ticks, seed 0).
 
 A change here means the simulation's behaviour or its use of random numbers changed: update
-the table only with the reason in the commit message. Regenerate with
+the table only with the reason in the commit message. BNPS, AMTDS and AMTDS/ESC changed when
+BNPS's threshold was revised to learn from every target (issue 10); ``FALLBACK`` keeps the
+earlier numbers under ``bnps_update="fallback"``. Regenerate with
 ``python tests/test_golden.py``.
 """
 
@@ -27,6 +29,24 @@ GOLDEN = {
     ("rs", "return"): (825.7464, 15.93, 18570, 1138),
     ("rs", "wait"): (871.7887, 15.5271, 18252, 1111),
     ("rs", "both"): (754.90555, 15.6849, 18365, 1096),
+    ("bnps", "usual"): (1097.4522, 15.6201, 18340, 6663),
+    ("bnps", "return"): (967.45415, 15.5013, 18295, 6275),
+    ("bnps", "wait"): (1087.4005, 15.4872, 18231, 6315),
+    ("bnps", "both"): (948.31305, 15.5637, 18326, 8351),
+    ("amtds", "usual"): (941.6513, 15.4317, 18285, 2011),
+    ("amtds", "return"): (690.05525, 16.0041, 18316, 2473),
+    ("amtds", "wait"): (759.1206, 14.1126, 18112, 2195),
+    ("amtds", "both"): (852.0208, 14.3718, 18172, 1908),
+    ("amtds-esc", "usual"): (984.73525, 15.399, 18285, 2058),
+    ("amtds-esc", "return"): (708.2803, 15.7011, 18233, 1949),
+    ("amtds-esc", "wait"): (819.07095, 14.0526, 18201, 2134),
+    ("amtds-esc", "both"): (903.16485, 14.7723, 18149, 2203),
+}
+
+
+#: The same cells under ``bnps_update="fallback"`` (theta learns only on a PGS fallback): the
+#: numbers pinned before BNPS was revised, reproduced exactly by the old rule.
+FALLBACK = {
     ("bnps", "usual"): (1223.87015, 15.5955, 18408, 10220),
     ("bnps", "return"): (718.04135, 15.7899, 18304, 11452),
     ("bnps", "wait"): (951.953, 15.465, 18465, 9523),
@@ -42,10 +62,14 @@ GOLDEN = {
 }
 
 
-@pytest.mark.parametrize(("strategy", "regime"), sorted(GOLDEN))
-def test_scripted_baseline_metrics_are_pinned(strategy, regime):
-    result = ccpp_env.run_trial("b", strategy, regime, ticks=TICKS, seed=0)
-    d_mean, c_mean, arrived, trips = GOLDEN[strategy, regime]
+@pytest.mark.parametrize(
+    ("strategy", "regime", "bnps_update"),
+    [(*cell, "every") for cell in sorted(GOLDEN)] + [(*cell, "fallback") for cell in FALLBACK],
+)
+def test_scripted_baseline_metrics_are_pinned(strategy, regime, bnps_update):
+    result = ccpp_env.run_trial("b", strategy, regime, ticks=TICKS, seed=0, bnps_update=bnps_update)
+    table = GOLDEN if bnps_update == "every" else FALLBACK
+    d_mean, c_mean, arrived, trips = table[strategy, regime]
     assert result.D_mean == pytest.approx(d_mean, abs=1e-6)
     assert result.C_mean == pytest.approx(c_mean, abs=1e-6)
     assert result.dirt_arrived == arrived

@@ -39,7 +39,15 @@ def test_a_cell_reruns_to_the_committed_numbers(map_name, strategy, regime, retu
         == (map_name, strategy, regime, return_mode)
     )  # fmt: skip
     runs = [
-        ccpp_env.run_trial(map_name, strategy, regime, 500_000, seed, return_mode=return_mode)
+        ccpp_env.run_trial(
+            map_name,
+            strategy,
+            regime,
+            500_000,
+            seed,
+            return_mode=return_mode,
+            bnps_update="fallback",
+        )  # the committed run predates issue 10
         for seed in range(int(cell["seeds"]))
     ]
     assert np.mean([r.D_mean for r in runs]) == pytest.approx(float(cell["D_mean"]), abs=1e-3)
@@ -71,7 +79,7 @@ def test_the_learned_strategy_policy_reruns_to_its_committed_scores():
     model = RESULTS / "models" / "strategy_d.zip"
     scores = [
         evaluate(EvalSpec(str(model), map="d", seed=seed, ticks=int(row["ticks"]),
-                          warmup=int(row["warmup"])))
+                          warmup=int(row["warmup"]), bnps_update="fallback"))
         for seed in range(int(row["seeds"]))
     ]  # fmt: skip
     assert np.mean([s["D_mean"] for s in scores]) == pytest.approx(float(row["D_mean"]), abs=1e-3)

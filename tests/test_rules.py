@@ -79,7 +79,7 @@ def test_energy_follows_the_duty_cycle_of_moving_charging_and_resting(
     sim = small_sim(walled_map, strategy, regime, seed=3, return_mode=return_mode)
     sim.run(5000)
     sim.close()
-    result = ccpp_env.trial._result(sim, walled_map, 3, 0.0)
+    result = ccpp_env.trial._result(sim, walled_map, 3, 0, 0.0)
     rest_ticks = sim.episode.fleet.stats[:, Stat.REST_TICKS]
     if regime == "usual" or (regime == "return" and return_mode == "charge"):
         assert rest_ticks.sum() == 0  # so C is 15-like: the duty cycle alone

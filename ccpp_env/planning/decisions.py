@@ -83,6 +83,7 @@ def choose_target(
         target, planner.theta = target_bnps(
             graph, rows, order, t_visit, t, pos, planner.theta, params.n_g,
             params.bnps_alpha, params.d_th, rng, learn_zero=params.bnps_learn_zero,
+            learn_always=params.bnps_every,
         )  # fmt: skip
         return target
     return target_repulsive(

@@ -26,6 +26,7 @@ class PlanParams(NamedTuple):
     bnps_alpha: float
     d_th: int
     bnps_learn_zero: bool
+    bnps_every: bool
     epsilon: float
     q_alpha: float
     update_on_forced: bool

@@ -167,6 +167,14 @@ def target_repulsive(
 
 
 @inline_kernel
+def _learn_theta(theta: float, el: float, alpha: float, learn_zero: bool) -> float:
+    """Theta <- (1 - alpha) theta + alpha EL; the first update sets theta = EL; 0 never does."""
+    if el > 0.0 or learn_zero:
+        return el if np.isnan(theta) else (1.0 - alpha) * theta + alpha * el
+    return theta
+
+
+@inline_kernel
 def target_bnps(
     graph: Graph,
     rows: ClassRows,
@@ -180,13 +188,18 @@ def target_bnps(
     d_th: int,
     rng: np.random.Generator,
     learn_zero: bool = False,
+    learn_always: bool = True,
 ) -> tuple[int, float]:
     """BNPS [recon]: the dirtiest neighbour above a learned threshold, else PGS.
 
     With N = {v : 0 < d(v^i, v) <= d_th}: if theta is set (not NaN) and some v in N has
-    EL_t(v) >= theta, take the largest-EL such v (ties random). Otherwise take the PGS target
-    v* and learn theta <- (1 - alpha) theta + alpha EL_t(v*) (the first update sets
-    theta = EL_t(v*)); an EL of 0 never sets or updates theta unless ``learn_zero``.
+    EL_t(v) >= theta, take the largest-EL such v (ties random); otherwise take the PGS
+    target. theta learns from the target chosen, theta <- (1 - alpha) theta + alpha EL_t
+    (the first update sets theta = EL_t; an EL of 0 never sets or updates theta unless
+    ``learn_zero``): from every target by default, or only from PGS fallbacks without
+    ``learn_always`` (option ``bnps_update="fallback"``). The fallback-only rule locks: a
+    theta learned in the first ticks is so small that some neighbour always beats it, BNPS
+    never falls back again and theta never moves (``docs/model.md``).
 
     Returns:
         The target and the (possibly updated) threshold.
@@ -194,9 +207,8 @@ def target_bnps(
     if not np.isnan(theta):
         v, el = dirtiest_neighbour(graph, rows, t_visit, t, pos, d_th, rng)
         if v >= 0 and el >= theta:
+            if learn_always:
+                theta = _learn_theta(theta, el, alpha, learn_zero)
             return v, theta
     v = target_pgs(order, t_visit, t, pos, n_g, rng)
-    el = expected_dirt(graph.p[v], t, t_visit[v])
-    if el > 0.0 or learn_zero:
-        theta = el if np.isnan(theta) else (1.0 - alpha) * theta + alpha * el
-    return v, theta
+    return v, _learn_theta(theta, expected_dirt(graph.p[v], t, t_visit[v]), alpha, learn_zero)
