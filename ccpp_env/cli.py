@@ -29,6 +29,7 @@ from ccpp_env.cli_options import (
     model_options,
     split_assignment,
 )
+from ccpp_env.diagnostics import add_diagnose
 from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.sweep.cli import add_report, add_sweep
@@ -137,6 +138,7 @@ COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     add_run,
     add_sweep,
     add_report,
+    add_diagnose,
 )
 #: Entry-point group through which other packages contribute subcommands (the baselines
 #: contribute ``train`` and ``evaluate``): each entry point is an ``add_<name>`` function.

@@ -22,7 +22,7 @@ from ccpp_env.maps import GridMap
 from ccpp_env.planning.codes import Gain
 from ccpp_env.planning.controller import plan_fleet, record_tick
 from ccpp_env.planning.episode import Episode, Static
-from ccpp_env.planning.fleet import init_control, init_fleet
+from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
 from ccpp_env.planning.neighbourhood import build_class_rows
 
 
@@ -60,7 +60,11 @@ def initial_batteries(config: ModelConfig) -> np.ndarray:
 
 
 def new_episode(
-    static: Static, config: ModelConfig, rng: np.random.Generator, capacity: int
+    static: Static,
+    config: ModelConfig,
+    rng: np.random.Generator,
+    capacity: int,
+    check_capacity: int = 0,
 ) -> Episode:
     """Tick 0: every agent at the base, no dirt, every node last cleaned at tick 0.
 
@@ -69,6 +73,7 @@ def new_episode(
         config: the model parameters (fleet size, batteries, window, Q(s) at the start).
         rng: the episode's random generator (it draws the first dirt gaps).
         capacity: number of D/C windows kept (older ones are overwritten).
+        check_capacity: energy-saving tests to keep for diagnostics (0: none).
     """
     graph, n = static.graph, config.n_agents
     m = graph.p.shape[0]
@@ -79,6 +84,7 @@ def new_episode(
         fleet=init_fleet(n, graph.base, static.params, config.q_init),
         metrics=init_metrics(config.window, capacity),
         control=init_control(n),
+        checks=init_check_log(check_capacity),
     )
 
 
@@ -99,7 +105,7 @@ def advance(
     """
     static, episode, rng = borrow(static), borrow(episode), borrow(rng)
     graph, rows, params, battery = static
-    world, dirt, order, fleet, metrics, control = episode
+    world, dirt, order, fleet, metrics, control, _ = episode
     played = 0
     while True:
         t = world.clock[0] + 1
@@ -132,12 +138,20 @@ class Simulation:
         config: the model parameters.
         seed: seed of the run's only random generator.
         capacity: number of D/C windows kept (older ones are overwritten).
+        check_capacity: energy-saving tests to keep for diagnostics (0: none).
 
     Raises:
         ValueError: if the regime saves energy and neither the map nor the config has D_req.
     """
 
-    def __init__(self, grid_map: GridMap, config: ModelConfig, seed: int, capacity: int) -> None:
+    def __init__(
+        self,
+        grid_map: GridMap,
+        config: ModelConfig,
+        seed: int,
+        capacity: int,
+        check_capacity: int = 0,
+    ) -> None:
         d_req = config.d_req if config.d_req is not None else grid_map.d_req
         if config.saves_energy and d_req is None:
             raise ValueError(
@@ -149,7 +163,7 @@ class Simulation:
         self.rng = np.random.default_rng(seed)
         graph = build_graph(grid_map.floor, grid_map.p_grid, grid_map.base)
         self.static = build_static(graph, config, d_req)
-        self.episode = new_episode(self.static, config, self.rng, capacity)
+        self.episode = new_episode(self.static, config, self.rng, capacity, check_capacity)
 
     @property
     def t(self) -> int:

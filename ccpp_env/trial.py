@@ -55,6 +55,8 @@ class TrialResult:
         theta: (n_agents,) each agent's final BNPS threshold (NaN where never set).
         warmup: the burn-in in ticks: ``D_mean``, ``C_mean``, ``met_share`` and ``saving``
             are over the windows that start after it (``D`` and ``C`` stay whole).
+        checks: with ``record_checks``, one ``CHECK_DTYPE`` record per energy-saving test
+            (``ccpp_env.diagnostics`` summarises them); else None.
         seconds: wall-clock time of the simulation (compilation excluded).
     """
 
@@ -74,6 +76,7 @@ class TrialResult:
     d_req: float | None
     theta: np.ndarray
     warmup: int
+    checks: np.ndarray | None = field(compare=False)
     seconds: float = field(compare=False)
 
     def __eq__(self, other: object) -> bool:
@@ -165,6 +168,7 @@ def run_trial(
     map_options: Mapping[str, Any] | None = None,
     legend: Mapping[str, float] | None = None,
     warmup: int = 0,
+    record_checks: bool = False,
     progress: bool = False,
     **options: Any,
 ) -> TrialResult:
@@ -183,6 +187,7 @@ def run_trial(
         legend: extra dirt symbols of ``map_str`` and their P_v (e.g. ``{"k": 0.002}``).
         warmup: burn-in in ticks (0 <= warmup < ticks): the means are over the windows
             that start after it; ``default_warmup(ticks)`` is the package's convention.
+        record_checks: keep every Return, Wait and docking test in ``result.checks``.
         progress: show a progress bar (tqdm) on stderr.
         **options: any other field of :class:`ccpp_env.config.ModelConfig`, e.g.
             ``return_mode="dock"`` or ``d_req=500``.
@@ -205,7 +210,10 @@ def run_trial(
         strategy=strategy, regime=regime, n_agents=n_agents, **options
     )
     grid_map = resolve_map(map_name, map_str, map_options, legend)
-    sim = Simulation(grid_map, config, seed, capacity=math.ceil(ticks / config.window))
+    checks = 0
+    if record_checks:  # at most one test per agent every min(T_wait, T_check) ticks
+        checks = n_agents * (ticks // min(config.t_wait, config.t_check) + 2)
+    sim = Simulation(grid_map, config, seed, math.ceil(ticks / config.window), checks)
     sim.run(0)  # compiles (or loads) the core first, so ``seconds`` is simulation time only
     start = time.perf_counter()
     if progress:
@@ -260,8 +268,14 @@ def _result(
         d_req=sim.d_req,
         theta=fleet.planners["theta"].copy(),
         warmup=warmup,
+        checks=_checks(sim) if sim.episode.checks.records.shape[0] else None,
         seconds=seconds,
     )
+
+
+def _checks(sim: Simulation) -> np.ndarray:
+    log = sim.episode.checks
+    return log.records[: int(log.written[0])].copy()
 
 
 def _window_lengths(sim: Simulation, n_windows: int) -> np.ndarray:

@@ -83,3 +83,57 @@ def test_trial_results_report_each_agents_final_theta():
     result = ccpp_env.run_trial("d", "bnps", ticks=2000, seed=0, n_agents=3)
     assert result.theta.shape == (3,) and np.all(result.theta > 0)
     assert np.isnan(ccpp_env.run_trial("d", "pgs", ticks=200, seed=0, n_agents=2).theta).all()
+
+
+def test_each_recorded_check_holds_the_estimate_and_the_truth_of_its_tick():
+    # One robot on a 2 x 3 floor visits all 6 nodes, so the sample of eq. (9) (N_range = 100
+    # distinct visited nodes) is every node it has visited: the estimate is |V| times their
+    # mean EL at the decision time t - 1, the truth the dirt on the floor when it decides.
+    grid = ccpp_env.parse_map("B..\n...", legend={".": 0.2}, d_req=50.0, name="tiny")
+    config = ModelConfig(strategy="pgs", regime="both", n_agents=1, b_max=30.0, t_wait=3,
+                         t_check=4, min_visited=1, return_mode="dock")  # fmt: skip
+    sim = Simulation(grid, config, seed=5, capacity=100, check_capacity=1000)
+    graph, episode = sim.static.graph, sim.episode
+    log, counters = episode.checks, episode.dirt.counters
+    checked = 0
+    for _ in range(600):
+        t = sim.t + 1
+        t_visit = episode.world.t_visit.copy()
+        visited = episode.world.visited_list[0, : episode.world.agents[0].n_visited].copy()
+        remaining, arrived = int(counters[2]), int(counters[0])
+        before = int(log.written[0])
+        sim.run(1)
+        for record in log.records[before : int(log.written[0])]:
+            assert (record.tick, record.agent) == (t, 0)
+            el = graph.p[visited] * ((t - 1) - t_visit[visited])
+            assert record.estimate == pytest.approx(6 * el.mean(), rel=1e-12)
+            assert record.truth == remaining + int(counters[0]) - arrived
+            assert record.met == (record.estimate < 50.0)
+            assert record.p_act == pytest.approx(1.0 - record.imp)
+            assert record.acted <= record.met  # no saving on an unmet estimate
+            checked += 1
+    kinds = set(log.records["kind"][: int(log.written[0])].tolist())
+    assert checked > 20 and {1, 4} <= kinds  # Wait (1) and Return (4) tests were seen
+
+
+def test_the_check_summary_counts_bias_agreement_and_cycles():
+    from ccpp_env.diagnostics import summarize_checks
+    from ccpp_env.planning.fleet import CHECK_DTYPE
+
+    records = np.zeros(4, dtype=CHECK_DTYPE)
+    records["tick"] = [5, 50, 60, 70]
+    records["kind"] = [1, 1, 1, 4]
+    records["estimate"] = [1.0, 30.0, 60.0, 40.0]
+    records["truth"] = [1.0, 60.0, 40.0, 80.0]
+    records["met"] = records["estimate"] < 50.0
+    records["u_l"] = [0.0, 0.0, 1.0, 2.0]
+    records["p_act"] = [1.0, 1.0, 0.5, 0.2]
+    records["acted"] = [True, True, False, False]
+    table = summarize_checks(records, d_req=50.0, charges=2, after=10)  # the first is burn-in
+    wait = table["wait"]
+    assert wait["tests"] == 2 and wait["per_cycle"] == 1.0
+    assert wait["bias_mean"] == pytest.approx((0.5 + 1.5) / 2)
+    assert wait["met"] == 0.5 and wait["truly_met"] == 0.5 and wait["agree"] == 0.0
+    assert wait["u_l_zero"] == 0.5 and wait["acted"] == 0.5
+    assert table["return"]["tests"] == 1 and table["all"]["tests"] == 3
+    assert table["dock"]["tests"] == 0

@@ -92,6 +92,7 @@ class Check(IntEnum):
     WAIT = 1  #: Wait: rest T_wait ticks with probability P_act
     DOCK = 2  #: Return with return_mode="dock": stay docked another T_check ticks
     DOCK_NOW = 3  #: a Return's charge just ended (return_mode="dock"): dock T_check, no test
+    RETURN = 4  #: the Return test at a checkpoint (the kind of a recorded check)
 
 
 class Stat(IntEnum):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.graph import Graph
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.visit_order import VisitOrder
@@ -97,18 +98,21 @@ def wants_to_save(
     i: int,
     t: int,
     target: int,
-    graph: Graph,
-    world: World,
-    fleet: Fleet,
-    params: PlanParams,
+    kind: int,
+    static: Static,
+    episode: Episode,
     rng: np.random.Generator,
 ) -> bool:
     """Requirement estimation, then self-contribution: take an energy-saving action?
 
     False before agent i has visited ``min_visited`` distinct nodes or when the requirement
     is estimated unmet (eq. 9); otherwise True with probability P_act (eqs. 10-13), where U_f
-    is measured along the path to ``target``, the next target already chosen.
+    is measured along the path to ``target``, the next target already chosen. ``kind`` (a
+    ``Check``) names the test in ``episode.checks`` when that log keeps tests: then U_s, U_l,
+    U_f and P_act are computed for unmet estimates too (they draw no random numbers).
     """
+    graph, params = static.graph, static.params
+    world, fleet, log = episode.world, episode.fleet, episode.checks
     agent = world.agents[i]
     if agent.n_visited < params.min_visited:
         return False
@@ -116,11 +120,23 @@ def wants_to_save(
         world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, params.n_range, rng,
         distinct=params.estimate_distinct,
     )  # fmt: skip
-    if not requirement_met(ev, graph.p.shape[0], params.d_req, params.scale_to_total):
+    met = requirement_met(ev, graph.p.shape[0], params.d_req, params.scale_to_total)
+    recording = log.written[0] < log.records.shape[0]
+    if not (met or recording):
         return False
     u_s, u_l = past_rates(fleet.recent[i], fleet.planners[i].recent_count, params.t_s, params.t_l)
     u_f = planned_path_dirt(graph, world.t_visit, t, agent.position, target, params.path_rule)
-    return rng.random() < action_probability(importance(u_s, u_f, u_l))
+    imp = importance(u_s, u_f, u_l)
+    p_act = action_probability(imp)
+    acted = met and rng.random() < p_act
+    if recording:
+        record = log.records[log.written[0]]
+        record.tick, record.agent, record.kind = t + params.el_lag, i, kind
+        record.estimate, record.truth = graph.p.shape[0] * ev, episode.dirt.counters[REMAINING]
+        record.met, record.acted = met, acted
+        record.u_s, record.u_l, record.u_f, record.imp, record.p_act = u_s, u_l, u_f, imp, p_act
+        log.written[0] += 1
+    return acted
 
 
 @inline_kernel
@@ -156,7 +172,7 @@ def scripted_decision(
         checked = graph.base
     if pending == Check.NONE or checked == agent.position:
         return strategy, target, Check.NONE
-    if wants_to_save(i, now, checked, graph, world, fleet, params, rng):
+    if wants_to_save(i, now, checked, pending, static, episode, rng):
         return strategy, target, pending
     return strategy, target, Check.NONE
 
@@ -166,10 +182,9 @@ def scripted_return(
     i: int, now: int, static: Static, episode: Episode, rng: np.random.Generator
 ) -> bool:
     """The paper's Return test (Sec. 4.3.1) at a checkpoint with b < k_return B_max."""
-    graph, params, fleet = static.graph, static.params, episode.fleet
-    target = fleet.planners[i].target
-    return params.use_return and wants_to_save(
-        i, now, target, graph, episode.world, fleet, params, rng
+    target = episode.fleet.planners[i].target
+    return static.params.use_return and wants_to_save(
+        i, now, target, Check.RETURN, static, episode, rng
     )
 
 

@@ -13,7 +13,7 @@ from ccpp_env.core.graph import Graph
 from ccpp_env.core.metrics import Metrics
 from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import Battery, World
-from ccpp_env.planning.fleet import Control, Fleet, PlanParams
+from ccpp_env.planning.fleet import CheckLog, Control, Fleet, PlanParams
 from ccpp_env.planning.neighbourhood import ClassRows
 
 
@@ -43,6 +43,7 @@ class Episode(NamedTuple):
         fleet: the planners' memory.
         metrics: D and C per window (eqs. 7-8).
         control: the step's inputs (choices) and outputs (planned actions, gains).
+        checks: the energy-saving tests, when a caller asked to keep them.
     """
 
     world: World
@@ -51,3 +52,4 @@ class Episode(NamedTuple):
     fleet: Fleet
     metrics: Metrics
     control: Control
+    checks: CheckLog

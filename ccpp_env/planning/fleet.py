@@ -153,3 +153,39 @@ def init_control(n_agents: int) -> Control:
         tick_open=np.zeros(1, dtype=np.bool_),
         gains=np.zeros((n_agents, N_GAINS)),
     )
+
+
+#: One energy-saving test (``wants_to_save``) as ``run_trial(record_checks=True)`` keeps it.
+CHECK_DTYPE = record_dtype(
+    [
+        ("tick", np.int64),  # the tick being planned (the agent decides at tick - 1)
+        ("agent", np.int64),
+        ("kind", np.int64),  # Check.WAIT, Check.DOCK or Check.RETURN
+        ("estimate", np.float64),  # |V| EV, the agent's estimate of D (eq. 9)
+        ("truth", np.float64),  # D_t, the dirt on the floor when it decides
+        ("met", np.bool_),  # the estimate says the requirement is met
+        ("u_s", np.float64),  # eq. (10), the last T_s recorded ticks
+        ("u_l", np.float64),  # eq. (10), the last T_l recorded ticks
+        ("u_f", np.float64),  # eq. (11), along the path to the next target
+        ("imp", np.float64),  # eq. (12)
+        ("p_act", np.float64),  # eq. (13)
+        ("acted", np.bool_),  # the agent rested or went home
+    ]
+)
+
+
+class CheckLog(NamedTuple):
+    """The energy-saving tests of a run, for diagnostics (capacity 0: none are kept).
+
+    Attributes:
+        records: (capacity,) ``CHECK_DTYPE``; the first ``written[0]`` are written.
+        written: (1,) int64.
+    """
+
+    records: np.ndarray
+    written: np.ndarray
+
+
+def init_check_log(capacity: int) -> CheckLog:
+    """An empty log with room for ``capacity`` tests."""
+    return CheckLog(np.zeros(capacity, dtype=CHECK_DTYPE), np.zeros(1, dtype=np.int64))
