@@ -17,6 +17,7 @@ from ccpp_env.cli_args import add_dataclass_arguments
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import ACTION_MODES, EnvConfig
 from ccpp_env.maps import MAP_NAMES
+from ccpp_env.trial import default_warmup
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
@@ -99,8 +100,9 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
                         help="paper map (repeatable; default: b)")  # fmt: skip
     parser.add_argument("--seeds", type=_seeds, default=[0], help="e.g. 0-4 (default: 0)")
     parser.add_argument("--ticks", type=int, default=50_000, help="ticks per episode")
-    parser.add_argument("--warmup", type=int, default=10_000,
-                        help="ticks left out of the means (default: 10000)")  # fmt: skip
+    parser.add_argument("--warmup", type=int, default=None,
+                        help="ticks left out of the means (default: 50000, or a tenth of "
+                             "shorter episodes)")  # fmt: skip
     parser.add_argument("--return-mode", choices=RETURN_MODES, default="charge",
                         help="Return of scripted agents: charge or dock")  # fmt: skip
     parser.add_argument("--agents", type=int, default=20, help="robots (default: 20)")
@@ -144,7 +146,8 @@ def evaluate_command(args: argparse.Namespace) -> int:
         torch.set_num_threads(1)  # one batch of robots per step: threads cost more than they give
     specs = [
         EvalSpec(**_spec_arguments(policy), map=map_name, seed=seed, ticks=args.ticks,
-                 warmup=args.warmup, return_mode=args.return_mode, n_agents=args.agents,
+                 warmup=default_warmup(args.ticks) if args.warmup is None else args.warmup,
+                 return_mode=args.return_mode, n_agents=args.agents,
                  deterministic=args.deterministic)
         for policy in args.policy for map_name in (args.map or ["b"]) for seed in args.seeds
     ]  # fmt: skip

@@ -143,7 +143,7 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
             reward_sum += sum(rewards.values())
             reward_ticks += env.tick - before
     d_all, c_all = (np.array(column, dtype=float) for column in zip(*windows, strict=True))
-    skip = spec.warmup // env.config.window
+    skip = -(-spec.warmup // env.config.window)  # the windows that start after the burn-in
     d, c = d_all[skip:], c_all[skip:]
     d_req = float(env.d_req) if env.d_req else None
     counters = env.episode.dirt.counters

@@ -113,13 +113,21 @@ def test_report_renders_figures_and_tables_from_a_small_database(tmp_path):
     assert (out / "fig3_map_d.png").stat().st_size > 10_000
     with (out / "paper_fig3.csv").open() as handle:
         lines = handle.read().splitlines()
-    assert lines[0] == "map,strategy,regime,return_mode,seeds,ticks,D_mean,D_se,C_mean,C_se"
+    assert lines[0] == (
+        "map,strategy,regime,return_mode,seeds,ticks,warmup,D_mean,D_se,met_share,met_se,"
+        "C_mean,C_se,c_reference,saving,saving_se,D_tail,C_tail"
+    )
     assert len(lines) == 1 + 2 * 3  # 2 strategies x (usual, return-charge, return-dock)
-    first = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=0)
-    second = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=1)
-    row = next(line for line in lines if line.startswith("d,amtds-esc,return,charge"))
-    assert float(row.split(",")[6]) == pytest.approx((first.D_mean + second.D_mean) / 2, 1e-3)
-    assert "| d | pgs | usual | charge | 2 |" in (out / "summary.md").read_text()
+    first = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=0, warmup=300)
+    second = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=1, warmup=300)
+    row = next(line for line in lines if line.startswith("d,amtds-esc,return,charge")).split(",")
+    assert row[6] == "300"  # the burn-in: a tenth of the trial
+    assert float(row[7]) == pytest.approx((first.D_mean + second.D_mean) / 2, 1e-3)
+    assert float(row[9]) == pytest.approx((first.met_share + second.met_share) / 2, 1e-3)
+    assert float(row[14]) == pytest.approx((first.saving + second.saving) / 2, abs=1e-3)
+    summary = (out / "summary.md").read_text()
+    assert "| d | pgs | usual | charge | 2 |" in summary
+    assert summary.startswith("Means over seeds (+- standard error) after a burn-in of 300 ticks")
     with pytest.raises(ValueError, match="holds no trials"):
         from ccpp_env.sweep.report import report
 
@@ -162,3 +170,14 @@ def test_sweep_command_reads_option_values_as_their_types(tmp_path, capsys):
     assert all('"epsilon": 0.1' in config for _, config in options)
     assert main(["sweep", "--option", "bogus=1", "--db", str(db)]) == 2
     assert "unknown model option" in capsys.readouterr().err
+
+
+def test_the_report_labels_both_as_docking_and_states_c_ref_for_the_fleet(tmp_path):
+    from ccpp_env.sweep.report import summarize
+
+    db = tmp_path / "both.sqlite"
+    run_sweep(expand_grid("d", "pgs", "both", seeds=1, ticks=1000, n_agents=(5,)), db, workers=1)
+    with ResultStore(db) as store:
+        (row,) = summarize(store.rows())
+    assert (row["regime"], row["return_mode"]) == ("both", "dock")
+    assert row["c_reference"] == 5 * 3 / 4 and row["warmup"] == 100

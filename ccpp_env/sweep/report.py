@@ -12,13 +12,16 @@ from typing import Any
 
 import numpy as np
 
+from ccpp_env.config import ModelConfig
 from ccpp_env.sweep.store import ResultStore
+from ccpp_env.trial import default_warmup
 
 #: Panels of a figure, in the paper's order plus the two readings of Return and ``both``.
 PANELS = (("usual", "charge"), ("return", "charge"), ("return", "dock"), ("wait", "charge"),
           ("both", "charge"))  # fmt: skip
-CSV_COLUMNS = ("map", "strategy", "regime", "return_mode", "seeds", "ticks", "D_mean", "D_se",
-               "C_mean", "C_se")  # fmt: skip
+CSV_COLUMNS = ("map", "strategy", "regime", "return_mode", "seeds", "ticks", "warmup",
+               "D_mean", "D_se", "met_share", "met_se", "C_mean", "C_se", "c_reference",
+               "saving", "saving_se", "D_tail", "C_tail")  # fmt: skip
 
 
 def _mean_se(values: list[float]) -> tuple[float, float]:
@@ -27,37 +30,56 @@ def _mean_se(values: list[float]) -> tuple[float, float]:
     return mean, se
 
 
-def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Mean and standard error over seeds of D and C.
+def measures(row: dict[str, Any], warmup: int) -> dict[str, float]:
+    """One stored trial's measures after ``warmup`` ticks (its D and C series stay whole)."""
+    spec = json.loads(row["config"])
+    config = ModelConfig.from_options(strategy=spec["strategy"], regime=spec["regime"],
+                                      n_agents=spec["n_agents"], **spec["options"])  # fmt: skip
+    skip = -(-warmup // row["window"])
+    d, c = row["D"][skip:], row["C"][skip:]
+    tail = len(row["D"]) - max(1, len(row["D"]) // 5)
+    c_ref = config.n_agents * config.b_cons / (1.0 + config.k_charge * config.b_cons)
+    return {
+        "D": float(d.mean()), "C": float(c.mean()), "c_reference": c_ref,
+        "saving": 1.0 - float(c.mean()) / c_ref,
+        "met": float(np.mean(d <= row["d_req"])) if row["d_req"] else math.nan,
+        "D_tail": float(row["D"][tail:].mean()), "C_tail": float(row["C"][tail:].mean()),
+    }  # fmt: skip
 
-    One row per map, strategy, regime, Return reading, number of agents and trial length.
+
+def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Means and standard errors over seeds of D, the met share, C and the saving.
+
+    One row per map, strategy, regime, Return reading, number of agents and trial length;
+    every mean is over the windows after the package's burn-in (``default_warmup(ticks)``),
+    and ``D_tail`` / ``C_tail`` are over the last fifth of the trial. ``both`` docks after a
+    Return whatever the stored ``return_mode``, so its rows say ``dock``.
     """
     groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
-        key = (row["map"], row["strategy"], row["regime"], row["return_mode"], row["n_agents"],
+        mode = "dock" if row["regime"] == "both" else row["return_mode"]
+        key = (row["map"], row["strategy"], row["regime"], mode, row["n_agents"],
                row["ticks"], _options(row))  # fmt: skip
         groups[key].append(row)
     table = []
     for (m, strategy, regime, mode, agents, ticks, options), members in sorted(groups.items()):
-        d_mean, d_se = _mean_se([r["D_mean"] for r in members])
-        c_mean, c_se = _mean_se([r["C_mean"] for r in members])
+        warmup = default_warmup(ticks)
+        values = [measures(r, warmup) for r in members]
+        d_mean, d_se = _mean_se([v["D"] for v in values])
+        met, met_se = _mean_se([v["met"] for v in values])
+        c_mean, c_se = _mean_se([v["C"] for v in values])
+        saving, saving_se = _mean_se([v["saving"] for v in values])
         table.append(
             dict(
-                map=m,
-                strategy=strategy,
-                regime=regime,
-                return_mode=mode,
-                n_agents=agents,
-                seeds=len(members),
-                ticks=ticks,
-                D_mean=d_mean,
-                D_se=d_se,
-                C_mean=c_mean,
-                C_se=c_se,
-                d_req=members[0]["d_req"],
-                options=options,
+                map=m, strategy=strategy, regime=regime, return_mode=mode, n_agents=agents,
+                seeds=len(members), ticks=ticks, warmup=warmup, D_mean=d_mean, D_se=d_se,
+                met_share=met, met_se=met_se, C_mean=c_mean, C_se=c_se,
+                c_reference=values[0]["c_reference"], saving=saving, saving_se=saving_se,
+                D_tail=float(np.mean([v["D_tail"] for v in values])),
+                C_tail=float(np.mean([v["C_tail"] for v in values])),
+                d_req=members[0]["d_req"], options=options,
             )
-        )
+        )  # fmt: skip
     return table
 
 
@@ -104,14 +126,15 @@ def write_figures(rows: list[dict[str, Any]], out: Path, n_agents: int = 20) -> 
             d_req = members[0]["d_req"]
             if d_req:
                 axes[0, column].axhline(d_req, color="red", linestyle="--", linewidth=1)
-            axes[1, column].axhline(15 * n_agents / 20, color="red", linestyle="--", linewidth=1)
+            c_ref = measures(members[0], 0)["c_reference"]
+            axes[1, column].axhline(c_ref, color="red", linestyle="--", linewidth=1)
             title = regime if regime != "return" else f"return ({mode})"
             axes[0, column].set_title(title)
             axes[1, column].set_xlabel("tick")
         axes[0, 0].set_ylabel("D (dirt, eq. 7)")
         axes[1, 0].set_ylabel("C (energy per tick, eq. 8)")
         axes[0, -1].legend(fontsize=7)
-        figure.suptitle(f"map ({m}), {n_agents} agents; dashed: D_req and C = 15")
+        figure.suptitle(f"map ({m}), {n_agents} agents; dashed: D_req and C_ref")
         figure.tight_layout()
         path = out / f"fig3_map_{m}.png"
         figure.savefig(path, dpi=80)
@@ -157,18 +180,31 @@ def write_tables(table: list[dict[str, Any]], out: Path, n_agents: int = 20) -> 
 def _markdown(
     path: Path, rows: list[dict[str, Any]], keys: tuple[str, ...], full: bool = False
 ) -> None:
-    """A Markdown table of ``rows``: the ``keys``, then D (with se), D/D_req, C (with se)."""
-    head = [*keys, "D", "D/D_req", "C", "C/15"] if full else [*keys, "D/D_req", "C"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    """A Markdown table of ``rows`` under a line stating the burn-in.
+
+    Columns: the ``keys``, D (with ``full``), D/D_req, the met share, C, the saving, and the
+    last fifth's D/D_req and C.
+    """
+    head = [*keys, "D/D_req", "met", "C", "saving", "tail D/D_req", "tail C"]
+    if full:
+        head.insert(len(keys), "D")
+    burn_ins = sorted({(row["ticks"], row["warmup"]) for row in rows})
+    stated = ", ".join(f"{w} ticks of {t}" for t, w in burn_ins) or "none"
+    lines = [f"Means over seeds (+- standard error) after a burn-in of {stated}.", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]  # fmt: skip
     for row in rows:
-        ratio = row["D_mean"] / row["d_req"] if row["d_req"] else math.nan
-        c = f"{_fmt(row['C_mean'], 2)} +- {_fmt(row['C_se'], 2)}"
+        d_req = row["d_req"] or math.nan
         values = [str(row[key]) for key in keys]
         if full:
-            values += [f"{_fmt(row['D_mean'], 1)} +- {_fmt(row['D_se'], 1)}", _fmt(ratio, 3), c,
-                       _fmt(row["C_mean"] / 15, 3)]  # fmt: skip
-        else:
-            values += [_fmt(ratio, 3), c]
+            values.append(f"{_fmt(row['D_mean'], 1)} +- {_fmt(row['D_se'], 1)}")
+        values += [
+            _fmt(row["D_mean"] / d_req, 3),
+            f"{_fmt(row['met_share'], 2)} +- {_fmt(row['met_se'], 2)}",
+            f"{_fmt(row['C_mean'], 2)} +- {_fmt(row['C_se'], 2)}",
+            f"{_fmt(100 * row['saving'], 1)}% +- {_fmt(100 * row['saving_se'], 1)}",
+            _fmt(row["D_tail"] / d_req, 3),
+            _fmt(row["C_tail"], 2),
+        ]  # fmt: skip
         lines.append("| " + " | ".join(values) + " |")
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
