@@ -1,7 +1,7 @@
 """The model's parameters: one frozen, validated dataclass with the paper's values as defaults.
 
 Table 1 (target decision), Table 2 (energy saving) and Sec. 5.1 (batteries) give the numbers.
-Fields marked [fix] or [recon] are the readings of ``docs/model.md`` (MODEL.md): the paper
+Fields marked [fix] or [recon] are the readings of ``docs/model.md``: the paper
 contradicts itself there, or defers to papers we do not have; each is an option so that a
 user holding the original papers can switch it.
 """

@@ -150,7 +150,7 @@ def test_fast_core_and_reference_agree_per_class():
 @pytest.mark.parametrize("kind", IMPLEMENTATIONS)
 def test_cleaning_every_k_ticks_vacuums_the_expected_dirt(kind):
     # Node v is cleaned at the ticks t with t % k_v == phase_v, after that tick's arrivals
-    # (MODEL.md tick order), so all dirt that arrived up to its last cleaning L_v <= T is
+    # (docs/model.md tick order), so all dirt that arrived up to its last cleaning L_v <= T is
     # vacuumed: E[vacuumed] = sum_v P_v L_v and E[remaining] = sum_v P_v (T - L_v).
     m = len(P)
     period = 1 + np.arange(m) % 7  # 1..7 ticks

@@ -25,9 +25,10 @@ def test_the_summary_covers_the_paper_grid_with_both_readings_of_return():
     assert {c["strategy"] for c in cells} == {"r", "pgs", "rs", "bnps", "amtds-esc"}
     assert {(c["regime"], c["return_mode"]) for c in cells} == {
         ("usual", "charge"), ("return", "charge"), ("return", "dock"), ("wait", "charge"),
-        ("both", "charge"),
+        ("both", "dock"),
     }  # fmt: skip
     assert all(c["seeds"] == "5" and c["ticks"] == "500000" for c in cells)
+    assert all(c["warmup"] == "50000" and c["c_reference"] == "15.0" for c in cells)
 
 
 @pytest.mark.parametrize(("map_name", "strategy", "regime", "return_mode"),
@@ -46,12 +47,14 @@ def test_a_cell_reruns_to_the_committed_numbers(map_name, strategy, regime, retu
             500_000,
             seed,
             return_mode=return_mode,
-            bnps_update="fallback",
-        )  # the committed run predates issue 10
+            warmup=50_000,
+        )
         for seed in range(int(cell["seeds"]))
     ]
     assert np.mean([r.D_mean for r in runs]) == pytest.approx(float(cell["D_mean"]), abs=1e-3)
     assert np.mean([r.C_mean for r in runs]) == pytest.approx(float(cell["C_mean"]), abs=1e-3)
+    met = np.mean([r.met_share for r in runs])
+    assert met == pytest.approx(float(cell["met_share"]), abs=1e-3)
 
 
 def read_learned() -> list[dict[str, str]]:

@@ -1,6 +1,6 @@
 """Agents on the graph: moves, cleaning, batteries and energy for one tick (eqs. 1, 3-5).
 
-Tick order (MODEL.md sec. 1, [recon]): dirt arrives -> agents act (move, stay, charge or rest)
+Tick order (``docs/model.md``, [recon]): dirt arrives -> agents act (move, stay, charge or rest)
 -> every node occupied by an agent that is not resting is cleaned (several agents on one node
 share one cleaning, credited to the lowest index) -> batteries and energy -> metrics.
 """

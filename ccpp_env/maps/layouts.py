@@ -1,7 +1,7 @@
 """The four paper maps of Fig. 2 as named, parameterised layouts, and their data files.
 
 The figure itself is not available; the default layouts are the reconstruction of
-MODEL.md section 2. Paper coordinates: a (2 * half_size + 1)-square grid, -half_size <= x, y
+``docs/model.md``, Maps. Paper coordinates: a (2 * half_size + 1)-square grid, -half_size <= x, y
 <= half_size, base at (0, 0) in the centre cell, r = max(|x|, |y|), blocks centred at
 (+-block_offset, +-block_offset). Later layers overwrite earlier ones (gray band, red band,
 gray block, red core, base).
