@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ccpp_env.cli_args import add_dataclass_arguments
+from ccpp_env.cli_options import parse_seeds
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import ACTION_MODES, EnvConfig
 from ccpp_env.maps import MAP_NAMES
@@ -69,19 +70,6 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=lambda args: (train_from_args(args), 0)[1])
 
 
-def _seeds(text: str) -> list[int]:
-    """``0-4`` or ``0,3,7``."""
-    try:
-        if "-" in text:
-            low, high = (int(part) for part in text.split("-", 1))
-            return list(range(low, high + 1))
-        return [int(part) for part in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected seeds as FIRST-LAST or a,b,c, got {text!r}"
-        ) from None
-
-
 def add_evaluate(commands: argparse._SubParsersAction) -> None:
     """``ccpp evaluate``: score policies on D, C, D <= D_req and the reward."""
     parser = commands.add_parser(
@@ -98,7 +86,7 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     parser.add_argument("--map", action="append", choices=MAP_NAMES, default=None,
                         help="paper map (repeatable; default: b)")  # fmt: skip
-    parser.add_argument("--seeds", type=_seeds, default=[0], help="e.g. 0-4 (default: 0)")
+    parser.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 (default: 0)")
     parser.add_argument("--ticks", type=int, default=50_000, help="ticks per episode")
     parser.add_argument("--warmup", type=int, default=None,
                         help="ticks left out of the means (default: 50000, or a tenth of "

@@ -146,3 +146,16 @@ def model_options(args: argparse.Namespace) -> dict[str, Any]:
         except argparse.ArgumentTypeError as error:
             raise UsageError(f"--option: {error}") from None
     return options
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds on the command line: ``0-4`` or ``0,3,7``."""
+    try:
+        if "-" in text:
+            low, high = (int(part) for part in text.split("-", 1))
+            return list(range(low, high + 1))
+        return [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected seeds as FIRST-LAST or a,b,c, got {text!r}"
+        ) from None

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.cli_options import add_model_options, model_options
+from ccpp_env.cli_options import add_model_options, model_options, parse_seeds
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.planning.codes import Check
 from ccpp_env.trial import TrialResult, default_warmup, run_trial
@@ -86,16 +86,6 @@ def diagnose(results: Sequence[TrialResult]) -> dict[str, dict[str, float]]:
     return summarize_checks(pooled, first.d_req, charges, first.warmup)
 
 
-def _seeds(text: str) -> list[int]:
-    low, _, high = text.partition("-")
-    try:
-        return list(range(int(low), int(high) + 1)) if high else [int(s) for s in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected seeds as FIRST-LAST or a,b,c: {text!r}"
-        ) from None
-
-
 def add_diagnose(commands: argparse._SubParsersAction) -> None:
     """``ccpp diagnose``: the energy-saving tests of a cell, summarised."""
     parser = commands.add_parser(
@@ -107,7 +97,7 @@ def add_diagnose(commands: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--map", choices=MAP_NAMES, default="b", help="paper map (default: b)")
     parser.add_argument("--ticks", type=int, default=500_000, help="ticks (default: 500000)")
-    parser.add_argument("--seeds", type=_seeds, default=[0], help="e.g. 0-2 (default: 0)")
+    parser.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-2 (default: 0)")
     parser.add_argument("--warmup", type=int, default=None, help="burn-in (default: a tenth)")
     add_model_options(parser)
     parser.set_defaults(handler=diagnose_command)

@@ -218,3 +218,12 @@ def test_the_baselines_contribute_train_and_evaluate_through_entry_points(capsys
     assert names == ["add_evaluate", "add_train"]  # by entry-point name: evaluate, train
     assert cli.main(["train", "--help"]) == 0
     assert "--obs-radius" in capsys.readouterr().out
+
+
+def test_diagnose_prints_a_row_per_kind_of_test(capsys):
+    argv = ["diagnose", "--map", "d", "--strategy", "pgs", "--regime", "both", "--ticks",
+            "3000", "--seeds", "0-1", "--agents", "4"]  # fmt: skip
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "tests after a burn-in of 300 ticks" in out
+    assert [line.split()[0] for line in out.splitlines()[2:]] == ["wait", "dock", "return", "all"]
