@@ -96,8 +96,7 @@ class CCPPVecEnv(VecEnv):
         assert self._batch is not None, "call reset() before step()"
         n, copies = self.n_agents, len(self.envs)
         actions = self._actions.reshape(copies, n)  # out of range counts as action 0
-        ticks_left = np.array([env.ticks_left for env in self.envs], dtype=np.int64)
-        played = self._batch.step(actions, ticks_left)
+        played = self._batch.step(actions)
         rewards = np.empty(self.num_envs, dtype=np.float32)
         dones = np.zeros(self.num_envs, dtype=bool)
         infos: list[dict[str, Any]] = []

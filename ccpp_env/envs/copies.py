@@ -66,11 +66,12 @@ class RewardParams(NamedTuple):
 
 
 class EnvStatic(NamedTuple):
-    """The constants of the env's episodes: the simulation's, the observation's, the reward's."""
+    """The constants of the env's episodes, and ``max_ticks``, the ticks an episode may play."""
 
     sim: Static
     obs: ObsParams
     reward: RewardParams
+    max_ticks: int
 
 
 class EnvCopy(NamedTuple):
@@ -152,13 +153,12 @@ def step_copies(
     statics: Sequence[EnvStatic],
     copies: Sequence[EnvCopy],
     actions: np.ndarray,
-    max_ticks: np.ndarray,
     played: np.ndarray,
 ) -> None:
     """Step every copy k with ``actions[k]`` (n,), then observe it; out of range is action 0.
 
     In move mode a step is one tick; in strategy mode the awaiting robots take their
-    choices and the copy plays on to the next decision, at most ``max_ticks[k]`` ticks.
+    choices and the copy plays on to the next decision, within the episode's ``max_ticks``.
     ``played[k]`` gets the ticks played and each copy's ``control.gains`` their gains.
     """
     static = statics[0]
@@ -172,7 +172,7 @@ def step_copies(
                 action = 0  # out of range: STAY or NOOP
             control.choices[i] = action if moves or planners[i].awaiting else NO_CHOICE
         control.gains[:] = 0.0
-        ticks = min(1, max_ticks[k]) if moves else max_ticks[k]
+        ticks = 1 if moves else static.max_ticks - copy.episode.world.clock[0]
         played[k] = advance(static.sim, copy.episode, copy.rng, ticks)[0]
         _reward(static.reward, control.gains, copy.rewards)
         observe_copy(static, copy, moves)
@@ -199,11 +199,11 @@ class CopyBatch:
         """Bring copy k from tick 0 to its first observation."""
         start_copy(self._statics, self._copies, k)
 
-    def step(self, actions: np.ndarray, max_ticks: np.ndarray) -> np.ndarray:
-        """Step every copy: ``actions`` (K, n) in range, ``max_ticks`` (K,) ticks allowed.
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """Step every copy with ``actions`` (K, n); an action out of range counts as 0.
 
         Returns:
             The ticks each copy played (K,), an array reused by the next call.
         """
-        step_copies(self._statics, self._copies, actions, max_ticks, self._played)
+        step_copies(self._statics, self._copies, actions, self._played)
         return self._played

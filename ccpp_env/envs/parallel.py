@@ -194,6 +194,7 @@ class CCPPEnv(ParallelEnv):
                 float(s.requirement_penalty) if s.reward == "paper" else 0.0,
                 s.team_reward,
             ),
+            max_ticks=self.max_ticks,
         )  # fmt: skip
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
         self._capacity = math.ceil(window_ticks / self.config.window) + 1
@@ -203,7 +204,6 @@ class CCPPEnv(ParallelEnv):
         self._rng: np.random.Generator | None = None
         self._copy: EnvCopy | None = None
         self._batch: CopyBatch | None = None
-        self._max_ticks = np.ones(1, dtype=np.int64)
         self._moves = moves
 
     def __getstate__(self) -> dict[str, Any]:
@@ -250,11 +250,10 @@ class CCPPEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
             self._obs_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         n, static = self.config.n_agents, self._static
-        moves = self.action_mode == "move"
         self._copy = EnvCopy(
             episode=new_episode(static.sim, self.config, self._rng, self._capacity),
             rng=self._rng,
-            obs_rng=self._rng if moves else self._obs_rng,  # move mode: one generator
+            obs_rng=self._rng if self._moves else self._obs_rng,  # move mode: one generator
             coarse_map=init_coarse_map(self.graph, self.env_config.coarse_size),
             observations=np.zeros((n, self._obs_size), dtype=np.float32),
             masks=np.zeros((n, self.n_actions), dtype=np.int8),
@@ -279,9 +278,7 @@ class CCPPEnv(ParallelEnv):
         assert self._batch is not None and self._copy is not None, "call reset() before step()"
         agents = self.possible_agents
         chosen = np.fromiter(map(actions.get, agents, itertools.repeat(0)), np.int64, len(agents))
-        if not self._moves:  # a move step is one tick, and the episode has one left
-            self._max_ticks[0] = self.ticks_left
-        played = self._batch.step(chosen[None], self._max_ticks)
+        played = self._batch.step(chosen[None])
         reward, truncated, info = self.conclude_step(played[0])
         return (
             self._observations(),

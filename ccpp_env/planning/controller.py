@@ -19,6 +19,7 @@ from ccpp_env.core.world import Act, World
 from ccpp_env.planning.codes import NO_CHOICE, Check, Choice, Controller, Mode, Stat, Trip
 from ccpp_env.planning.decisions import (
     external_target,
+    finish_charge,
     finish_trip,
     is_strategy_choice,
     scripted_decision,
@@ -48,29 +49,19 @@ def _charge(planner: np.record, control: Control, i: int) -> int:
     return Phase.PLANNED
 
 
-@kernel
-def _finish_charging(i: int, planner: np.record, fleet: Fleet, params: PlanParams) -> int:
-    """Full (eq. 4): the docking rest of a Return, or the Wait check at the next decision."""
-    fleet.stats[i, Stat.CHARGES] += 1
-    planner.moved_since_charge = 0
-    planner.next_check = params.t_check
-    planner.mode = Mode.DECIDE
-    planner.charged = True
-    if planner.dock_after_charge:
-        planner.dock_after_charge = False
-        planner.pending = Check.DOCK_NOW
-    elif params.use_wait:
-        planner.pending = Check.WAIT
-    return Phase.ON
+@inline_kernel
+def _charge_home(planner: np.record, control: Control, i: int, params: PlanParams) -> int:
+    """A trip home is over: charge, and dock afterwards if it was a docking Return."""
+    planner.dock_after_charge = planner.trip_kind == Trip.HOME_RETURN and params.dock
+    return _charge(planner, control, i)
 
 
 @kernel
-def _finish_resting(planner: np.record, params: PlanParams) -> int:
+def _finish_resting(planner: np.record, params: PlanParams) -> None:
     """The rest is over: its check is due again at the decision."""
     external = params.controller == Controller.EXTERNAL
     planner.pending = Check.NONE if external else planner.rest_kind
     planner.mode = Mode.DECIDE
-    return Phase.ON
 
 
 @kernel
@@ -78,8 +69,7 @@ def _arrive(i: int, planner: np.record, fleet: Fleet, control: Control, params: 
     """At v_tar: the Q update (eqs. 14-15); a trip home ends in charging."""
     finish_trip(planner, fleet.q[i], params)
     if planner.trip_kind != Trip.PATROL:
-        planner.dock_after_charge = planner.trip_kind == Trip.HOME_RETURN and params.dock
-        return _charge(planner, control, i)
+        return _charge_home(planner, control, i, params)
     planner.mode = Mode.DECIDE
     return Phase.ON
 
@@ -163,8 +153,7 @@ def _checkpoint(
         planner.target = graph.base
         planner.trip_kind = Trip.HOME_RETURN
     if planner.target == agent.position:  # a Return from the base itself: charge now
-        planner.dock_after_charge = planner.trip_kind == Trip.HOME_RETURN and params.dock
-        return _charge(planner, control, i)
+        return _charge_home(planner, control, i, params)
     return Phase.ON
 
 
@@ -212,12 +201,12 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
             planner.rest_run += 1
             fleet.stats[i, Stat.REST_TICKS] += 1
             continue
-        phase: int = Phase.ON
         if planner.mode == Mode.CHARGING:
-            phase = _finish_charging(i, planner, fleet, params)
-        if phase == Phase.ON and planner.mode == Mode.RESTING:
-            phase = _finish_resting(planner, params)
-        if phase == Phase.ON and planner.mode == Mode.TRAVEL and agent.position == planner.target:
+            finish_charge(i, planner, fleet, params)
+        if planner.mode == Mode.RESTING:
+            _finish_resting(planner, params)
+        phase: int = Phase.ON
+        if planner.mode == Mode.TRAVEL and agent.position == planner.target:
             phase = _arrive(i, planner, fleet, control, params)
         if phase == Phase.ON and planner.mode == Mode.DECIDE:
             phase = _decide(i, now, static, episode, rng)

@@ -209,6 +209,21 @@ def start_rest(
     return True
 
 
+@kernel
+def finish_charge(i: int, planner: np.record, fleet: Fleet, params: PlanParams) -> None:
+    """Agent i is full (eq. 4): count the charge; a docking or Wait decision is due next."""
+    fleet.stats[i, Stat.CHARGES] += 1
+    planner.moved_since_charge = 0
+    planner.next_check = params.t_check
+    planner.mode = Mode.DECIDE
+    planner.charged = True
+    if planner.dock_after_charge:
+        planner.dock_after_charge = False
+        planner.pending = Check.DOCK_NOW
+    elif params.use_wait:
+        planner.pending = Check.WAIT
+
+
 @inline_kernel
 def finish_trip(planner: np.record, q: np.ndarray, params: PlanParams) -> None:
     """Arrival at v_tar: update Q(s) of the strategy that chose it (eqs. 14-15)."""

@@ -16,8 +16,8 @@ import numpy as np
 from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.world import Act, Battery, World
-from ccpp_env.planning.codes import FIRST_MOVE, Action, Mode, Stat, Trip
-from ccpp_env.planning.decisions import start_trip
+from ccpp_env.planning.codes import FIRST_MOVE, Action, Mode, Trip
+from ccpp_env.planning.decisions import finish_charge, start_trip
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.paths import next_step
 
@@ -62,9 +62,7 @@ def plan_moves(
             if agent.battery < params.b_max:
                 control.kinds[i] = Act.CHARGE
                 continue
-            fleet.stats[i, Stat.CHARGES] += 1
-            planner.moved_since_charge = 0
-            planner.mode = Mode.DECIDE  # full: the policy drives again from the next tick
+            finish_charge(i, planner, fleet, params)  # the policy drives again next tick
             continue
         if planner.mode == Mode.TRAVEL:
             control.nodes[i] = next_step(
