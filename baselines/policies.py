@@ -58,6 +58,7 @@ class ScriptedPolicy:
         self.seed = seed
         self.params: PlanParams | None = None
         self._env: CCPPEnv | None = None
+        self._agent_static: Static | None = None  # the env's constants, this agent's params
 
     def reset(self, env: CCPPEnv) -> None:
         """Start a new episode of ``env`` (call after ``env.reset``)."""
@@ -69,6 +70,7 @@ class ScriptedPolicy:
             controller=self.controller, use_return=self.use_return, use_wait=self.use_wait,
             dock=self.dock,
         )  # fmt: skip
+        self._agent_static = env.static.sim._replace(params=self.params)  # built once
         self.q = np.zeros((n, N_STRATEGIES))
         self.updated_trip = np.full(n, -1)  # the trip whose reward Q already has
         self.returned = np.zeros(n, dtype=bool)  # the running charge ended a Return
@@ -99,17 +101,11 @@ class ScriptedPolicy:
         assert self._env is not None, "call reset(env) first"
         return self._env.episode
 
-    @property
-    def _agent_static(self) -> Static:
-        """The env's constants with this agent's planner parameters."""
-        assert self._env is not None and self.params is not None, "call reset(env) first"
-        return self._env.static.sim._replace(params=self.params)
-
     def _checkpoint(self, i: int) -> Choice:
         """The Return test (Sec. 4.3.1); the env asks only when b < k_return B_max."""
-        e = self._episode
-        now = int(e.world.clock[0])
-        if scripted_return(i, now, self._agent_static, e, self.rng):
+        e, static = self._episode, self._agent_static
+        assert static is not None
+        if scripted_return(i, int(e.world.clock[0]), static, e, self.rng):
             self.returned[i] = True
             return Choice.RETURN
         return Choice.NOOP
@@ -126,8 +122,8 @@ class ScriptedPolicy:
 
     def _decide(self, i: int, info: dict[str, Any]) -> Choice:
         """A decision, in the scripted agent's order of draws (``plan_fleet``)."""
-        env, e = self._env, self._episode
-        assert env is not None
+        env, e, static = self._env, self._episode, self._agent_static
+        assert env is not None and static is not None
         self._learn(i)
         config, charged = env.config, info["charged"]
         pending = Check.NONE
@@ -142,7 +138,7 @@ class ScriptedPolicy:
         elif pending == Check.NONE and charged and self.use_wait:
             pending = Check.WAIT
         strategy, target, rest = scripted_decision(
-            i, int(e.world.clock[0]), pending, self._agent_static, e, self.q[i], self.rng
+            i, int(e.world.clock[0]), pending, static, e, self.q[i], self.rng
         )
         if rest == Check.DOCK:
             self.docking[i], self.dock_left[i] = True, config.t_check - config.t_wait
