@@ -25,6 +25,7 @@ from ccpp_env.checks import check_choice, check_int
 from ccpp_env.config import BNPS_UPDATES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import REWARDS
 from ccpp_env.maps import MAP_NAMES
+from ccpp_env.trial import measured_windows
 
 
 @dataclass(frozen=True)
@@ -143,8 +144,8 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
             reward_sum += sum(rewards.values())
             reward_ticks += env.tick - before
     d_all, c_all = (np.array(column, dtype=float) for column in zip(*windows, strict=True))
-    skip = -(-spec.warmup // env.config.window)  # the windows that start after the burn-in
-    d, c = d_all[skip:], c_all[skip:]
+    measured = measured_windows(spec.warmup, env.config.window)
+    d, c = d_all[measured], c_all[measured]
     d_req = float(env.d_req) if env.d_req else None
     counters = env.episode.dirt.counters
     return {

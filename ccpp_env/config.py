@@ -160,6 +160,15 @@ class ModelConfig:
             check_bool(name, getattr(self, name))
 
     @property
+    def c_reference(self) -> float:
+        """C_ref = n B_cons / (1 + k_charge B_cons): the fleet's energy per tick without rest.
+
+        An agent that only moves or charges moves 1 / (1 + k_charge B_cons) of the time
+        (15 for the paper's fleet of 20).
+        """
+        return self.n_agents * self.b_cons / (1.0 + self.k_charge * self.b_cons)
+
+    @property
     def saves_energy(self) -> bool:
         """Whether the regime uses requirement estimation (needs a D_req)."""
         return self.regime != "usual"

@@ -26,6 +26,16 @@ _CHUNK = 10_000
 WARMUP_TICKS = 50_000
 
 
+def measured_windows(warmup: int, window: int) -> slice:
+    """The windows after a burn-in of ``warmup`` ticks: those that start at or after it."""
+    return slice(-(-warmup // window), None)
+
+
+def last_fifth(n_windows: int) -> slice:
+    """The last fifth of ``n_windows`` windows (at least one)."""
+    return slice(n_windows - max(1, n_windows // 5), None)
+
+
 def default_warmup(ticks: int) -> int:
     """The burn-in stated next to every mean: 50,000 ticks, or a tenth of a shorter trial."""
     return min(WARMUP_TICKS, ticks // 10)
@@ -96,7 +106,7 @@ class TrialResult:
     @property
     def measured(self) -> slice:
         """The windows after the burn-in: those that start at or after ``warmup``."""
-        return slice(-(-self.warmup // self.config.window), None)
+        return measured_windows(self.warmup, self.config.window)
 
     @property
     def D_mean(self) -> float:  # noqa: N802 - the paper's symbol
@@ -118,8 +128,7 @@ class TrialResult:
     @property
     def c_reference(self) -> float:
         """C_ref = n B_cons / (1 + k_charge B_cons): energy per tick without resting (15 here)."""
-        cfg = self.config
-        return cfg.n_agents * cfg.b_cons / (1.0 + cfg.k_charge * cfg.b_cons)
+        return self.config.c_reference
 
     @property
     def saving(self) -> float:
@@ -129,8 +138,8 @@ class TrialResult:
     @property
     def tail(self) -> tuple[float, float]:
         """(D, C) means over the last fifth of the windows: they show a regime not yet settled."""
-        start = len(self.D) - max(1, len(self.D) // 5)
-        return float(np.mean(self.D[start:])), float(np.mean(self.C[start:]))
+        tail = last_fifth(len(self.D))
+        return float(np.mean(self.D[tail])), float(np.mean(self.C[tail]))
 
     def summary(self) -> str:
         """A few human-readable lines."""

@@ -14,7 +14,7 @@ import numpy as np
 
 from ccpp_env.config import ModelConfig
 from ccpp_env.sweep.store import ResultStore
-from ccpp_env.trial import default_warmup
+from ccpp_env.trial import default_warmup, last_fifth, measured_windows
 
 #: Panels of a figure, in the paper's order plus the two readings of Return and ``both``.
 PANELS = (("usual", "charge"), ("return", "charge"), ("return", "dock"), ("wait", "charge"),
@@ -35,15 +35,15 @@ def measures(row: dict[str, Any], warmup: int) -> dict[str, float]:
     spec = json.loads(row["config"])
     config = ModelConfig.from_options(strategy=spec["strategy"], regime=spec["regime"],
                                       n_agents=spec["n_agents"], **spec["options"])  # fmt: skip
-    skip = -(-warmup // row["window"])
-    d, c = row["D"][skip:], row["C"][skip:]
-    tail = len(row["D"]) - max(1, len(row["D"]) // 5)
-    c_ref = config.n_agents * config.b_cons / (1.0 + config.k_charge * config.b_cons)
+    measured = measured_windows(warmup, row["window"])
+    d, c = row["D"][measured], row["C"][measured]
+    tail = last_fifth(len(row["D"]))
+    c_ref = config.c_reference
     return {
         "D": float(d.mean()), "C": float(c.mean()), "c_reference": c_ref,
         "saving": 1.0 - float(c.mean()) / c_ref,
         "met": float(np.mean(d <= row["d_req"])) if row["d_req"] else math.nan,
-        "D_tail": float(row["D"][tail:].mean()), "C_tail": float(row["C"][tail:].mean()),
+        "D_tail": float(row["D"][tail].mean()), "C_tail": float(row["C"][tail].mean()),
     }  # fmt: skip
 
 
