@@ -1,7 +1,8 @@
 """Scripted-baseline benchmark: the paper's five strategies on one map, D and C side by side.
 
 Runs R, PGS, RS, BNPS and AMTDS/ESC under the usual and Return regimes (Sec. 5.2) for a short
-trial each and prints mean D (eq. 7, with D/D_req and the share of windows within D_req) and
+trial each and prints mean D (eq. 7, with its standard error over seeds, D/D_req and the share
+of windows within D_req) and
 mean C (eq. 8, with the saving against C_ref = n B_cons / (1 + k_charge B_cons), 15 for 20
 agents) over the windows after the burn-in: every agent leaves the base at tick 1 with a full
 battery, and the fleet needs some 20,000 ticks to lose that rhythm. ``make demo`` runs it with
@@ -10,6 +11,7 @@ the defaults below.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -42,6 +44,15 @@ class Args:
     """What follows a Return: charge (as printed) or dock."""
 
 
+def _mean_se(values: list[float]) -> tuple[float, float]:
+    """Mean and standard error over seeds (NaN with one seed)."""
+    mean = sum(values) / len(values)
+    if len(values) < 2:
+        return mean, math.nan
+    variance = sum((v - mean) ** 2 for v in values) / (len(values) - 1)
+    return mean, math.sqrt(variance / len(values))
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the benchmark and print its table."""
     args = parse_args(Args, argv, description=__doc__ or "")
@@ -52,7 +63,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         f" means after a burn-in of {warmup} ticks"
     )
     header = (
-        f"{'strategy':<10} {'regime':<7} {'D':>9} {'D/D_req':>8} {'met':>5} {'C':>7} {'saving':>7}"
+        f"{'strategy':<10} {'regime':<7} {'D':>9} {'+- se':>7} {'D/D_req':>8} {'met':>5}"
+        f" {'C':>7} {'+- se':>6} {'saving':>7}"
     )
     print(header)
     print("-" * len(header))
@@ -71,14 +83,14 @@ def main(argv: Sequence[str] | None = None) -> None:
                 )  # fmt: skip
                 for seed in range(args.seeds)
             ]
-            d = sum(r.D_mean for r in results) / len(results)
-            c = sum(r.C_mean for r in results) / len(results)
+            d, d_se = _mean_se([r.D_mean for r in results])
+            c, c_se = _mean_se([r.C_mean for r in results])
             met = sum(r.met_share or 0.0 for r in results) / len(results)
             saving = sum(r.saving for r in results) / len(results)
             d_req = results[0].d_req or float("nan")
             print(
-                f"{strategy:<10} {regime:<7} {d:>9.1f} {d / d_req:>8.3f} {met:>5.2f} {c:>7.2f}"
-                f" {saving:>7.1%}"
+                f"{strategy:<10} {regime:<7} {d:>9.1f} {d_se:>7.1f} {d / d_req:>8.3f} {met:>5.2f}"
+                f" {c:>7.2f} {c_se:>6.2f} {saving:>7.1%}"
             )
     print(f"done in {time.perf_counter() - start:.1f} s (first call includes compilation)")
 

@@ -28,7 +28,8 @@ def test_demo_prints_a_d_c_row_per_strategy_and_regime():
     assert [(r[0], r[1]) for r in rows] == [
         (s, g) for s in ("r", "pgs", "rs", "bnps", "amtds-esc") for g in ("usual", "return")
     ]
-    assert all(float(r[2]) > 0 and 0 <= float(r[4]) <= 1 and float(r[5]) > 0 for r in rows)
+    # strategy, regime, D, D's se (nan: one seed), D/D_req, met share, C, C's se, saving
+    assert all(float(r[2]) > 0 and 0 <= float(r[5]) <= 1 and float(r[6]) > 0 for r in rows)
     assert "burn-in of 0 ticks" in out
 
 
