@@ -146,12 +146,19 @@ def evaluate_command(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    print(f"{'policy':<22} {'map':>3} {'seeds':>5} {'D':>9} {'C':>7} {'D<=Dreq':>8} "
-          f"{'reward/tick':>12}")  # fmt: skip
+    warmups = sorted({row["warmup"] for row in rows})
+    print(f"means after a burn-in of {', '.join(map(str, warmups))} ticks, then over seeds "
+          "(+- standard error); tail: the last fifth of the episode")  # fmt: skip
+    print(f"{'policy':<22} {'map':>3} {'seeds':>5} {'D':>9} {'+- se':>7} {'D<=Dreq':>8} "
+          f"{'C':>7} {'saving':>7} {'D tail':>9} {'C tail':>7} {'reward/tick':>12}")  # fmt: skip
     for row in rows:
-        met = "-" if row["fraction_met"] is None else f"{row['fraction_met']:.3f}"
-        print(f"{row['policy']:<22} {row['map']:>3} {row['seeds']:>5} {row['D_mean']:>9.2f} "
-              f"{row['C_mean']:>7.3f} {met:>8} {row['reward_per_tick']:>12.3f}")  # fmt: skip
+        met = "-" if row["met_share"] is None else f"{row['met_share']:.3f}"
+        saving = "-" if row["saving"] is None else f"{row['saving']:.1%}"
+        print(
+            f"{row['policy']:<22} {row['map']:>3} {row['seeds']:>5} {row['D_mean']:>9.2f} "
+            f"{row['D_se']:>7.2f} {met:>8} {row['C_mean']:>7.3f} {saving:>7} "
+            f"{row['D_tail']:>9.2f} {row['C_tail']:>7.3f} {row['reward_per_tick']:>12.3f}"
+        )
     return 0
 
 

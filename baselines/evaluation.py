@@ -2,8 +2,9 @@
 
 Every policy plays ``parallel_env`` on the same map and seeds, for the same ticks, under the
 same reward; a score holds D and C (eqs. 7-8, means over the 100-tick windows after the
-warm-up), the fraction of those windows with D <= D_req, and the fleet's reward per tick (the
-sum over robots). Scripted agents play the strategy mode one decision at a time, which
+warm-up), the met share (the share of those windows with D <= D_req), C_ref = n B_cons /
+(1 + k_charge B_cons) for the saving 1 - C / C_ref, and the fleet's reward per tick (the sum
+over robots). Scripted agents play the strategy mode one decision at a time, which
 repeats ``run_trial`` exactly (``tests/test_baselines.py``); so their D and C are the paper
 experiment's. Scores go to the sweeps' SQLite store (table ``evaluations``).
 """
@@ -25,7 +26,7 @@ from ccpp_env.checks import check_choice, check_int
 from ccpp_env.config import BNPS_UPDATES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import REWARDS
 from ccpp_env.maps import MAP_NAMES
-from ccpp_env.trial import measured_windows
+from ccpp_env.trial import last_fifth, measured_windows
 
 
 @dataclass(frozen=True)
@@ -154,7 +155,8 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
         "n_agents": spec.n_agents, "spec": json.dumps(spec.identity(), sort_keys=True),
         "code_version": ccpp_env.__version__, "D_mean": float(d.mean()),
         "C_mean": float(c.mean()), "d_req": d_req,
-        "fraction_met": float(np.mean(d <= d_req)) if d_req else None,
+        "met_share": float(np.mean(d <= d_req)) if d_req else None,
+        "c_reference": env.config.c_reference,
         "reward_per_tick": reward_sum / max(reward_ticks, 1),
         "dirt_arrived": int(counters[0]), "dirt_vacuumed": int(counters[1]),
         "dirt_remaining": int(counters[2]), "seconds": time.perf_counter() - start,
@@ -197,7 +199,12 @@ def evaluate_all(
 
 
 def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per (policy, map): means over seeds and their standard errors."""
+    """Per (policy, map): means over seeds and their standard errors (NaN for one seed).
+
+    D, C, the met share and the saving (1 - C / C_ref) are over the windows after each
+    score's warm-up; ``D_tail`` and ``C_tail`` over the last fifth of the episode, so a
+    saving that fades is seen. Scores stored before C_ref was kept have no saving (None).
+    """
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for score in scores:
         groups.setdefault((score["policy"], score["map"]), []).append(score)
@@ -205,14 +212,40 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for (policy, map_name), group in sorted(
         groups.items(), key=lambda item: (item[0][1], item[0][0])
     ):
+        known = [s for s in group if s["c_reference"]]
+        c_reference = known[0]["c_reference"] if known else None
+        savings = [1.0 - s["C_mean"] / s["c_reference"] for s in known]
+        tails = [last_fifth(len(s["D"])) for s in group]
         row: dict[str, Any] = {
             "policy": policy, "map": map_name, "seeds": len(group), "ticks": group[0]["ticks"],
             "warmup": group[0]["warmup"],
         }  # fmt: skip
-        for column in ("D_mean", "C_mean", "fraction_met", "reward_per_tick"):
-            values = np.array([s[column] for s in group if s[column] is not None], dtype=float)
-            row[column] = float(values.mean()) if values.size else None
-            se = values.std(ddof=1) / np.sqrt(values.size) if values.size > 1 else 0.0
-            row[column.replace("_mean", "") + "_se"] = float(se)
+        for name, values in (
+            ("D", [s["D_mean"] for s in group]),
+            ("met", [s["met_share"] for s in group if s["met_share"] is not None]),
+            ("C", [s["C_mean"] for s in group]),
+            ("saving", savings),
+            ("reward_per_tick", [s["reward_per_tick"] for s in group]),
+        ):
+            mean, se = _mean_se(values)
+            column = {"D": "D_mean", "C": "C_mean", "met": "met_share"}.get(name, name)
+            row[column], row[name + "_se"] = mean, se
+            if name == "C":
+                row["c_reference"] = c_reference
+        row["D_tail"] = float(
+            np.mean([s["D"][t].mean() for s, t in zip(group, tails, strict=True)])
+        )
+        row["C_tail"] = float(
+            np.mean([s["C"][t].mean() for s, t in zip(group, tails, strict=True)])
+        )
         rows.append(row)
     return rows
+
+
+def _mean_se(values: list[float]) -> tuple[float | None, float | None]:
+    """The mean of ``values`` and its standard error (NaN for one value; None for none)."""
+    if not values:
+        return None, None
+    array = np.asarray(values, dtype=float)
+    se = float(array.std(ddof=1) / np.sqrt(array.size)) if array.size > 1 else float("nan")
+    return float(array.mean()), se

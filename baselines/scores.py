@@ -30,7 +30,8 @@ CREATE TABLE IF NOT EXISTS evaluations (
     D_mean REAL NOT NULL,
     C_mean REAL NOT NULL,
     d_req REAL,
-    fraction_met REAL,
+    met_share REAL,
+    c_reference REAL,
     reward_per_tick REAL NOT NULL,
     dirt_arrived INTEGER NOT NULL,
     dirt_vacuumed INTEGER NOT NULL,
@@ -43,7 +44,7 @@ CREATE TABLE IF NOT EXISTS evaluations (
 """
 _EVALUATION_COLUMNS = (
     "key", "policy", "kind", "map", "seed", "ticks", "warmup", "n_agents", "spec",
-    "code_version", "D_mean", "C_mean", "d_req", "fraction_met", "reward_per_tick",
+    "code_version", "D_mean", "C_mean", "d_req", "met_share", "c_reference", "reward_per_tick",
     "dirt_arrived", "dirt_vacuumed", "dirt_remaining", "seconds", "D", "C", "finished_at",
 )  # fmt: skip
 
@@ -59,6 +60,25 @@ class ScoreStore(ResultStore):
     def __init__(self, path: str | Path, timeout: float = 60.0) -> None:
         super().__init__(path, timeout)
         self._db.execute(EVALUATIONS)
+        self._upgrade()
+
+    def _upgrade(self) -> None:
+        """Bring a store written before the met share was named and C_ref kept up to date.
+
+        Its ``fraction_met`` column becomes ``met_share`` and ``c_reference`` is added (empty
+        for the old rows: their summaries leave the saving out).
+        """
+        self._db.execute("BEGIN IMMEDIATE")  # one writer upgrades; the others then see it done
+        try:
+            columns = {row[1] for row in self._db.execute("PRAGMA table_info(evaluations)")}
+            if "fraction_met" in columns:
+                self._db.execute("ALTER TABLE evaluations RENAME COLUMN fraction_met TO met_share")
+            if "c_reference" not in columns:
+                self._db.execute("ALTER TABLE evaluations ADD COLUMN c_reference REAL")
+            self._db.execute("COMMIT")
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
 
     def __enter__(self) -> ScoreStore:
         return self
@@ -72,7 +92,8 @@ class ScoreStore(ResultStore):
         values = {**score, "finished_at": time.time()}
         for name in ("D", "C"):
             values[name] = np.asarray(values[name], dtype="<f8").tobytes()
-        return self.insert("evaluations", tuple(values[name] for name in _EVALUATION_COLUMNS))
+        row = tuple(values[name] for name in _EVALUATION_COLUMNS)
+        return self.insert("evaluations", row, _EVALUATION_COLUMNS)
 
     def evaluations(self) -> Iterator[dict[str, Any]]:
         """Every stored score as a dict, with ``D`` and ``C`` as numpy arrays."""

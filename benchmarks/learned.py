@@ -1,12 +1,16 @@
-"""Train the default recipes and score them beside the paper's agents: ``results/learned.csv``.
+"""Score the trained default recipes beside the paper's agents: ``results/learned.csv``.
 
-For each map (b and d) and action mode, ``baselines.learning.train`` runs the mode's default
-recipe into ``RUNS/<mode>_<map>`` (resuming what an earlier run left) and copies the model to
-``--models`` (committed: ``benchmarks/results/models/<mode>_<map>.zip``); then every policy
-plays the same seeds for the same ticks (``baselines.evaluation``): the trained models and
-R, PGS and AMTDS/ESC with the usual and the Return behaviour. Scores go to a SQLite store
-(``--store``; a rerun plays only what is missing), the summary to ``--out``, with each
-model's budget (agent-steps) and training wall time.
+The models are ``--models/<mode>_<map>.zip`` (committed: ``benchmarks/results/models``).
+A model that is missing, or every model with ``--retrain``, is trained first:
+``baselines.learning.train`` runs the mode's default recipe into ``RUNS/<mode>_<map>``
+(resuming what an earlier run left) and copies the model there. Then every policy plays the
+same seeds for the same ticks from the same start (``baselines.evaluation``): the trained
+models and R, PGS and AMTDS/ESC with the usual and the Return behaviour. The recipes were
+chosen on seeds 0-2, so the scores are on seeds 3-7; every mean is after the package's
+burn-in (``default_warmup``: 50,000 of 500,000 ticks). Scores go to a SQLite store
+(``--store``; a rerun plays only what is missing, so an interrupted run loses no finished
+episode), the summary to ``--out``, with each model's budget (agent-steps) and training
+wall time.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ from baselines.commands import write_csv
 from baselines.evaluation import EvalSpec, evaluate_all, summarise
 from baselines.learning import default_recipe, load_policy, train
 from ccpp_env.cli_args import parse_args
+from ccpp_env.cli_options import parse_seeds
+from ccpp_env.trial import default_warmup
 
 SCRIPTED = [("r", "usual"), ("pgs", "usual"), ("amtds-esc", "usual"), ("amtds-esc", "return")]
 LABELS = {"move": "ppo-move", "strategy": "maskable-ppo-strategy"}
@@ -33,18 +39,22 @@ class Args:
     """Maps, comma-separated."""
     modes: str = "move,strategy"
     """Action modes to train, comma-separated."""
-    seeds: int = 3
-    """Seeds 0..seeds-1 of every scored episode."""
-    ticks: int = 50_000
+    seeds: str = "3-7"
+    """Seeds of every scored episode (FIRST-LAST or a,b,c); the recipes were chosen on 0-2."""
+    ticks: int = 500_000
     """Ticks per scored episode."""
-    warmup: int = 10_000
-    """Ticks left out of the means."""
+    warmup: int | None = None
+    """Ticks left out of the means (default: the package's burn-in for ``ticks``)."""
+    retrain: bool = False
+    """Train every model again (resuming ``runs``), not only the missing ones."""
     runs: str = "runs"
     """Folder of the training runs."""
     store: str = "benchmarks/results/learned.sqlite"
     """SQLite store of the scores."""
     out: str = "benchmarks/results/learned.csv"
     """The summary."""
+    per_seed: str = "benchmarks/results/learned_seeds.csv"
+    """Every episode's score (what ``tests/test_reproduction.py`` replays one of)."""
     models: str = "benchmarks/results/models"
     """Where the trained models are copied and scored from."""
 
@@ -59,19 +69,22 @@ def main() -> None:
     models: dict[tuple[str, str], Path] = {}
     for map_name in maps:
         for mode in modes:
+            models[mode, map_name] = Path(args.models) / f"{mode}_{map_name}.zip"
+            if models[mode, map_name].is_file() and not args.retrain:
+                continue
             start = time.perf_counter()
             trained = train(
                 default_recipe(mode, map=map_name), Path(args.runs) / f"{mode}_{map_name}"
             )
-            models[mode, map_name] = Path(args.models) / f"{mode}_{map_name}.zip"
             models[mode, map_name].parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(trained, models[mode, map_name])
             print(f"trained {mode} on map {map_name} ({time.perf_counter() - start:.0f} s)")
+    warmup = default_warmup(args.ticks) if args.warmup is None else args.warmup
     specs = []
     labels = {}
     for map_name in maps:
-        for seed in range(args.seeds):
-            common = dict(map=map_name, seed=seed, ticks=args.ticks, warmup=args.warmup)
+        for seed in parse_seeds(args.seeds):
+            common = dict(map=map_name, seed=seed, ticks=args.ticks, warmup=warmup)
             for strategy, regime in SCRIPTED:
                 specs.append(EvalSpec(strategy, regime=regime, **common))
             for mode in modes:
@@ -81,6 +94,9 @@ def main() -> None:
     scores = evaluate_all(specs, args.store, progress=True)
     for score in scores:
         score["policy"] = labels.get(score["key"], score["policy"])
+    columns = ("policy", "map", "seed", "ticks", "warmup", "D_mean", "met_share", "C_mean",
+               "reward_per_tick")  # fmt: skip
+    write_csv([{c: score[c] for c in columns} for score in scores], Path(args.per_seed))
     rows = summarise(scores)
     for row in rows:
         mode = next((m for m, label in LABELS.items() if label == row["policy"]), None)
@@ -88,10 +104,12 @@ def main() -> None:
         row["train_agent_steps"] = model.num_timesteps if model else None
         row["train_seconds"] = round(model.ccpp_training_seconds, 1) if model else None
     write_csv(rows, Path(args.out))
+    print(f"means after {warmup} ticks, then over seeds {args.seeds}")
     for row in rows:
         print(
-            f"{row['map']} {row['policy']:<24} D {row['D_mean']:9.2f} C {row['C_mean']:7.3f} "
-            f"met {row['fraction_met']:.3f} reward/tick {row['reward_per_tick']:10.3f}"
+            f"{row['map']} {row['policy']:<24} D {row['D_mean']:9.2f} met {row['met_share']:.3f}"
+            f" C {row['C_mean']:7.3f} saving {row['saving']:6.1%} D tail {row['D_tail']:9.2f}"
+            f" reward/tick {row['reward_per_tick']:10.3f}"
         )
 
 

@@ -161,7 +161,7 @@ def test_scripted_scores_are_the_paper_experiment_on_the_same_seed():
     np.testing.assert_array_equal(score["D"], trial.D)
     assert score["D_mean"] == pytest.approx(trial.D_mean)
     assert score["C_mean"] == pytest.approx(trial.C_mean)
-    assert score["fraction_met"] == pytest.approx(np.mean(trial.D <= trial.d_req))
+    assert score["met_share"] == pytest.approx(np.mean(trial.D <= trial.d_req))
     assert score["dirt_vacuumed"] == trial.dirt_vacuumed
 
 
@@ -197,7 +197,7 @@ def test_learned_policies_are_scored_and_stored_once(trained, tmp_path, monkeypa
     scores = evaluate_all(specs, store)
     assert len(scores) == 5
     for score in scores:
-        assert 0.0 <= score["fraction_met"] <= 1.0 and score["D_mean"] >= 0.0
+        assert 0.0 <= score["met_share"] <= 1.0 and score["D_mean"] >= 0.0
         assert np.isfinite(score["reward_per_tick"])
     import baselines.evaluation as evaluation
 
@@ -213,6 +213,43 @@ def test_learned_policies_are_scored_and_stored_once(trained, tmp_path, monkeypa
     }
 
 
+def test_the_summary_gives_the_saving_against_c_ref_and_the_last_fifth():
+    scores = [evaluate(EvalSpec("amtds-esc", map="d", regime="return", seed=s, ticks=1000,
+                                warmup=300, n_agents=5)) for s in (0, 1)]  # fmt: skip
+    (row,) = summarise(scores)
+    c_ref = 5 * 3 / (1 + 1 * 3)  # n B_cons / (1 + k_charge B_cons), with B_cons 3 and k_charge 1
+    assert row["c_reference"] == pytest.approx(c_ref)
+    savings = [1 - s["C"][3:].mean() / c_ref for s in scores]
+    assert row["saving"] == pytest.approx(np.mean(savings))
+    assert row["saving_se"] == pytest.approx(np.std(savings, ddof=1) / np.sqrt(2))
+    assert row["met_share"] == pytest.approx(np.mean([s["met_share"] for s in scores]))
+    assert row["D_tail"] == pytest.approx(np.mean([s["D"][8:].mean() for s in scores]))  # 2 of 10
+    assert row["C_tail"] == pytest.approx(np.mean([s["C"][8:].mean() for s in scores]))
+    (alone,) = summarise(scores[:1])
+    assert np.isnan(alone["D_se"])  # one seed has no standard error
+
+
+def test_a_store_from_before_the_met_share_is_upgraded_in_place(tmp_path):
+    import sqlite3
+
+    path = tmp_path / "old.sqlite"
+    score = evaluate(EvalSpec("r", map="d", seed=0, ticks=300))
+    old = {**score, "fraction_met": score["met_share"], "finished_at": 0.0,
+           "D": score["D"].tobytes(), "C": score["C"].tobytes()}  # fmt: skip
+    del old["met_share"], old["c_reference"]
+    with sqlite3.connect(path) as db:
+        db.execute(f"CREATE TABLE evaluations ({', '.join(old)}, PRIMARY KEY (key))")
+        db.execute(
+            f"INSERT INTO evaluations VALUES ({','.join('?' * len(old))})", list(old.values())
+        )
+    newer = EvalSpec("r", map="d", seed=1, ticks=300)
+    scores = evaluate_all([EvalSpec("r", map="d", seed=0, ticks=300), newer], path)
+    assert [s["met_share"] for s in scores] == [score["met_share"], evaluate(newer)["met_share"]]
+    assert [s["c_reference"] for s in scores] == [None, 15.0]  # the old row has no C_ref
+    (row,) = summarise(scores)
+    assert row["saving"] == pytest.approx(1 - scores[1]["C_mean"] / 15.0)
+
+
 def test_ccpp_evaluate_prints_and_writes_a_summary(tmp_path, capsys):
     out = tmp_path / "summary.csv"
     code = ccpp(["evaluate", "--policy", "r", "--policy", "amtds-esc/return", "--map", "d",
@@ -222,7 +259,9 @@ def test_ccpp_evaluate_prints_and_writes_a_summary(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "amtds-esc/return" in printed and "r/usual" in printed
     lines = out.read_text().splitlines()
-    assert lines[0].startswith("policy,map,seeds,ticks,warmup,D_mean")
+    assert lines[0].startswith("policy,map,seeds,ticks,warmup,D_mean,D_se,met_share,met_se")
+    assert "c_reference,saving,saving_se" in lines[0] and "D_tail,C_tail" in lines[0]
+    assert "burn-in of 200 ticks" in printed
     assert len(lines) == 3
     assert ccpp(["evaluate", "--policy", "pgs/sometimes", "--map", "d"]) == 2
     assert "the regime after / must be one of" in capsys.readouterr().err

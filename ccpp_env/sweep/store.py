@@ -96,11 +96,16 @@ class ResultStore:
         )  # fmt: skip
         return self.insert("trials", row)
 
-    def insert(self, table: str, row: tuple[Any, ...]) -> bool:
-        """Insert ``row`` into ``table`` in one transaction; False if its key was there."""
+    def insert(self, table: str, row: tuple[Any, ...], columns: tuple[str, ...] = ()) -> bool:
+        """Insert ``row`` into ``table`` in one transaction; False if its key was there.
+
+        ``columns`` names the row's values (needed where an upgrade appended a column, so the
+        table's order is not the schema's); without it they are in the table's order.
+        """
+        names = f" ({','.join(columns)})" if columns else ""
         marks = ",".join("?" * len(row))
-        cursor = self._db.execute(f"INSERT OR IGNORE INTO {table} VALUES ({marks})", row)
-        return cursor.rowcount == 1
+        query = f"INSERT OR IGNORE INTO {table}{names} VALUES ({marks})"
+        return self._db.execute(query, row).rowcount == 1
 
     def rows(self) -> Iterator[dict[str, Any]]:
         """Every stored trial as a dict, with ``D`` and ``C`` as numpy arrays."""
