@@ -13,7 +13,7 @@ CCPP=${CCPP:-.venv/bin/ccpp}
 "$CCPP" sweep --maps all --strategies amtds-esc --regimes usual,return,wait \
     --return-modes both --agents 5,10,20,40 --seeds "$SEEDS" --ticks 500000 \
     --workers "$WORKERS" --db "$DB"
-# What the [recon]/[fix] options of MODEL.md change where a claim does not hold.
+# What the [recon]/[fix] options of docs/model.md change where a claim does not hold.
 for OPTION in contribution_ticks=all requirement_sample=replacement el_time=tick \
     requirement_scale=per_node min_visited=20; do
     "$CCPP" sweep --maps all --strategies amtds-esc --regimes return,wait --return-modes both \

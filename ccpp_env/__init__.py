@@ -2,10 +2,12 @@
 
 Reproduces Wu, Sugiyama & Sugawara, "Strategies for Energy-Efficient Multi-Agent Continuous
 Patrolling Tasks" (2019). ``run_trial`` runs the paper's scripted agents; ``get_map`` returns
-its maps (a)-(d); ``parallel_env`` (and ``env``, ``raw_env``) the PettingZoo environment
+its maps (a)-(d); ``energy_lower_bound`` the least energy that can keep a map within D_req
+(``docs/bounds.md``); ``parallel_env`` (and ``env``, ``raw_env``) the PettingZoo environment
 ``ccpp_v0``, registered as ``ccpp/CCPP-v0`` in PettingZoo's registries.
 """
 
+from ccpp_env.bounds import EnergyBound, energy_lower_bound
 from ccpp_env.config import REGIMES, STRATEGIES, ModelConfig
 from ccpp_env.envs import EnvConfig, env, parallel_env, raw_env
 from ccpp_env.maps import MAP_NAMES, GridMap, get_map, parse_map
@@ -17,11 +19,13 @@ __all__ = [
     "MAP_NAMES",
     "REGIMES",
     "STRATEGIES",
+    "EnergyBound",
     "EnvConfig",
     "GridMap",
     "ModelConfig",
     "TrialResult",
     "__version__",
+    "energy_lower_bound",
     "env",
     "get_map",
     "parallel_env",
