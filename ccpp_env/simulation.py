@@ -122,10 +122,12 @@ def advance(
         record_tick(fleet, world, params)
         accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
         excess = max(0.0, dirt.counters[REMAINING] / params.d_req - 1.0)  # 0 for d_req = inf
+        violated = 1.0 if excess > 0.0 else 0.0
         for i in range(world.agents.shape[0]):
             control.gains[i, Gain.DIRT] += world.agents[i].vacuumed
             control.gains[i, Gain.ENERGY] += world.agents[i].energy
             control.gains[i, Gain.EXCESS] += excess
+            control.gains[i, Gain.VIOLATED] += violated
         control.tick_open[0] = False
         played += 1
 

@@ -176,6 +176,45 @@ def test_team_reward_pays_every_robot_the_fleet_mean():
     assert differed  # the robots' own rewards did differ
 
 
+@pytest.mark.parametrize("team", [False, True])
+def test_the_constrained_reward_is_minus_the_energy_over_c_ref_and_cost_the_excess(team):
+    # D_req 30 on a dirty walled map: random robots let the dirt go over it and back under
+    env = ccpp_env.parallel_env(map_str=WALLED.replace("r", "x"), legend={"x": 0.2}, n_agents=3,
+                                max_cycles=400, b_max=60.0, d_req=30.0, reward="constrained",
+                                team_reward=team)  # fmt: skip
+    _, infos = env.reset(seed=2)
+    c_ref = 3 * 3.0 / (1 + 1.0 * 3.0)  # n B_cons / (1 + k_charge B_cons)
+    rng = np.random.default_rng(1)
+    over = under = 0
+    while env.agents:
+        masks = {a: env.copy.masks[i] for i, a in enumerate(env.agents)}
+        actions = {a: int(rng.choice(np.flatnonzero(m))) for a, m in masks.items()}
+        _, rewards, _, _, infos = env.step(actions)
+        energy = sum(info["energy"] for info in infos.values())
+        assert sum(rewards.values()) == pytest.approx(-energy / c_ref, abs=1e-12)
+        for info in infos.values():
+            assert info["cost"] == pytest.approx(max(0.0, info["dirt"] / 30.0 - 1.0), abs=1e-12)
+            assert info["cost_indicator"] == float(info["dirt"] > 30.0)
+        over += infos["robot_0"]["cost_indicator"] > 0
+        under += infos["robot_0"]["cost_indicator"] == 0
+    assert over > 10 and under > 10  # both sides of the requirement were seen
+
+
+def test_the_constrained_reward_over_strategy_steps_sums_the_ticks():
+    env = ccpp_env.parallel_env(map_name="d", n_agents=5, action_mode="strategy", max_cycles=200,
+                                max_ticks=5000, d_req=20.0, reward="constrained")  # fmt: skip
+    env.reset(seed=4)
+    total_reward = total_energy = total_cost = 0.0
+    while env.agents:
+        _, rewards, _, _, infos = env.step(dict.fromkeys(env.agents, 2))  # PGS when asked
+        total_reward += sum(rewards.values())
+        total_energy += sum(info["energy"] for info in infos.values())
+        total_cost += infos["robot_0"]["cost"]
+        assert infos["robot_0"]["cost_indicator"] <= infos["robot_0"]["ticks"]
+    assert total_reward == pytest.approx(-total_energy / (5 * 3 / 4))
+    assert total_cost > 0  # five robots cannot keep map d under 20
+
+
 def test_windows_report_d_and_c_in_infos():
     env = ccpp_env.parallel_env(map_name="b", n_agents=2, max_cycles=250)
     env.reset(seed=0)
@@ -192,7 +231,8 @@ def test_windows_report_d_and_c_in_infos():
     ("kwargs", "error", "match"),
     [
         ({"action_mode": "teleport"}, ValueError, "action_mode='teleport'"),
-        ({"reward": "gold"}, ValueError, "reward='gold'.*paper, dirt, dirt_energy"),
+        ({"reward": "gold"}, ValueError, "reward='gold'.*paper, dirt, dirt_energy, constrained"),
+        ({"reward": "constrained", "map_str": "B.."}, ValueError, "needs a D_req.*give d_req"),
         ({"render_mode": "3d"}, ValueError, "render_mode='3d'"),
         ({"max_cycles": 0}, ValueError, "max_cycles=0"),
         ({"energy_weight": -1}, ValueError, "energy_weight=-1"),

@@ -16,7 +16,7 @@ from ccpp_env.config import ModelConfig
 
 ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")
-REWARDS = ("paper", "dirt", "dirt_energy")
+REWARDS = ("paper", "dirt", "dirt_energy", "constrained")
 #: Keyword arguments that say which map to play (``ccpp_env.maps.resolve_map``).
 MAP_ARGUMENTS = ("map_name", "map_str", "map_options", "legend")
 
@@ -40,7 +40,7 @@ class EnvConfig:
     flat_observation: bool = False
     """Observations without the action mask (the ``Box`` alone)."""
     reward: str = "paper"
-    """``paper``, ``dirt`` or ``dirt_energy`` (see the env's Rewards)."""
+    """``paper``, ``dirt``, ``dirt_energy`` or ``constrained`` (see the env's Rewards)."""
     energy_weight: float = 0.01
     """Price of one unit of energy in the ``paper`` and ``dirt_energy`` rewards."""
     requirement_penalty: float = 1.0

@@ -55,11 +55,12 @@ assert len(Choice) == N_ACTIONS
 class RewardParams(NamedTuple):
     """The reward of every robot and step (see the env's Rewards).
 
-    r_i = L(i) - ``energy_weight`` E(i) - ``requirement_penalty`` excess, summed over the
-    step's ticks; the weights are 0 where the reward leaves a term out; with ``team`` every
-    robot receives the fleet's mean.
+    r_i = ``dirt_weight`` L(i) - ``energy_weight`` E(i) - ``requirement_penalty`` excess,
+    summed over the step's ticks; the weights are 0 where the reward leaves a term out; with
+    ``team`` every robot receives the fleet's mean.
     """
 
+    dirt_weight: float
     energy_weight: float
     requirement_penalty: float
     team: bool
@@ -139,7 +140,7 @@ def _reward(params: RewardParams, gains: np.ndarray, rewards: np.ndarray) -> Non
     total = 0.0
     for i in range(rewards.shape[0]):
         rewards[i] = (
-            gains[i, Gain.DIRT]
+            params.dirt_weight * gains[i, Gain.DIRT]
             - params.energy_weight * gains[i, Gain.ENERGY]
             - params.requirement_penalty * gains[i, Gain.EXCESS]
         )

@@ -91,9 +91,15 @@ class CCPPEnv(ParallelEnv):
     max(0, D_t / D_req - 1), the dirt robot i vacuumed, its energy at a price, and a penalty
     shared by all robots while the total dirt D_t exceeds D_req: least energy subject to
     D <= D_req. ``"dirt"``: L_t(i). ``"dirt_energy"``: L_t(i) - ``energy_weight`` E_t(i).
-    With ``team_reward=True`` every robot receives the mean of these over the fleet: a robot's
-    own energy and dirt then weigh 1/n, as they do in the fleet's objective, and a policy
-    trained on it is not paid for leaving the shared requirement to the others.
+    ``"constrained"``: -E_t(i) / C_ref with C_ref = n B_cons / (1 + k_charge B_cons), so the
+    fleet's rewards sum to -C_t / C_ref; the requirement is not priced but returned as the
+    constraint signal ``infos[agent]["cost"]`` (max(0, D_t / D_req - 1)) for constrained RL
+    (Lagrangian PPO, CPO), which holds its mean under a budget instead of trading it at a
+    fixed price (``docs/rewards.md``: why the fixed price of ``paper`` misorders policies).
+    It needs a D_req. With ``team_reward=True`` every robot receives the mean of these over
+    the fleet: a robot's own energy and dirt then weigh 1/n, as they do in the fleet's
+    objective, and a policy trained on it is not paid for leaving the shared requirement to
+    the others.
 
     ## Starting State
 
@@ -112,6 +118,8 @@ class CCPPEnv(ParallelEnv):
     ``window_closed`` (a 100-tick window just ended) with ``D`` and ``C`` of the last closed
     window (eqs. 7-8; None before the first), ``windows`` (every (D, C) closed during this
     step), ``dirt`` (D_t now), ``energy`` (the robot's energy used during this step),
+    ``cost`` (the fleet's max(0, D_t / D_req - 1) summed over the step's ticks; 0 without a
+    D_req) and ``cost_indicator`` (the step's ticks with D_t > D_req),
     ``forced_return`` (on a trip home forced by the battery), and what the robot is asked
     next: ``deciding`` (move mode: the robot is free, its action applies; strategy mode: it
     must choose), ``checkpoint`` (the choice is a Return check, NOOP keeps the trip) and
@@ -189,11 +197,7 @@ class CCPPEnv(ParallelEnv):
                 float(self.config.b_max), d_req, self.config.n_range, self.config.t_s,
                 s.obs_radius,
             ),
-            reward=RewardParams(
-                float(s.energy_weight) if s.reward in ("paper", "dirt_energy") else 0.0,
-                float(s.requirement_penalty) if s.reward == "paper" else 0.0,
-                s.team_reward,
-            ),
+            reward=self._reward_params(),
             max_ticks=self.max_ticks,
         )  # fmt: skip
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
@@ -287,6 +291,20 @@ class CCPPEnv(ParallelEnv):
             dict.fromkeys(agents, truncated),
             dict(zip(agents, info, strict=True)),
         )
+
+    def _reward_params(self) -> RewardParams:
+        """The weights of the configured reward (see Rewards)."""
+        s = self.env_config
+        if s.reward == "constrained":
+            if self.d_req is None:
+                raise ValueError(
+                    f"reward='constrained' needs a D_req, and map {self.grid_map.name!r} has "
+                    "none: give d_req"
+                )
+            return RewardParams(0.0, 1.0 / self.config.c_reference, 0.0, s.team_reward)
+        energy = float(s.energy_weight) if s.reward in ("paper", "dirt_energy") else 0.0
+        penalty = float(s.requirement_penalty) if s.reward == "paper" else 0.0
+        return RewardParams(1.0, energy, penalty, s.team_reward)
 
     def conclude_step(self, ticks: int) -> tuple[np.ndarray, bool, list[dict[str, Any]]]:
         """The bookkeeping after the episode played a step: rewards, truncation, infos.
@@ -384,10 +402,12 @@ class CCPPEnv(ParallelEnv):
             "tick": tick, "ticks": ticks, "window_closed": bool(windows), "windows": windows,
             "D": d, "C": c, "dirt": dirt,
         }  # fmt: skip
+        gains = self.copy.episode.control.gains
+        common["cost"] = float(gains[0, Gain.EXCESS])  # the same for every robot: the fleet's
+        common["cost_indicator"] = float(gains[0, Gain.VIOLATED])
         infos = []
-        energy = self.copy.episode.control.gains[:, Gain.ENERGY].tolist()
         for (forced, deciding, checkpoint, charged), used in zip(
-            self.copy.flags.tolist(), energy, strict=True
+            self.copy.flags.tolist(), gains[:, Gain.ENERGY].tolist(), strict=True
         ):
             info = common.copy()  # a dict per robot: a caller may change its own
             info["forced_return"] = forced

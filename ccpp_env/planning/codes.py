@@ -116,6 +116,7 @@ class Gain(IntEnum):
     DIRT = 0  #: dirt vacuumed, sum_t L_t(i)
     ENERGY = 1  #: energy used, sum_t E_t(i)
     EXCESS = 2  #: the fleet's excess, sum_t max(0, D_t / D_req - 1)
+    VIOLATED = 3  #: ticks with D_t > D_req (the excess's indicator)
 
 
 N_GAINS = len(Gain)
