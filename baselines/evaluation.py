@@ -11,6 +11,7 @@ experiment's. Scores go to the sweeps' SQLite store (table ``evaluations``).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import time
@@ -22,9 +23,10 @@ import numpy as np
 
 import ccpp_env
 from baselines.recipes import episode_length
+from ccpp_env.bounds import EnergyBound, protocol_bound
 from ccpp_env.checks import check_choice, check_int
 from ccpp_env.config import BNPS_UPDATES, REGIMES, RETURN_MODES, STRATEGIES
-from ccpp_env.envs.config import REWARDS
+from ccpp_env.envs.config import REWARDS, STARTS
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.trial import last_fifth, measured_windows
 
@@ -55,6 +57,13 @@ class EvalSpec:
     bnps_update: str = "every"
     """BNPS's threshold rule (``ModelConfig.bnps_update``): ``fallback`` replays the scores
     made before BNPS was revised."""
+    start: str = "paper"
+    """Where the episode starts, for every policy whatever its recipe says (the env's
+    ``start``: ``paper``, ``staggered`` or ``warm``)."""
+    warm_fleet: str = "amtds-esc"
+    """``start="warm"``: the scripted fleet that warms up (usual regime)."""
+    warm_ticks: int = 50_000
+    """``start="warm"``: ticks of the warm-up (not counted in ``ticks``)."""
 
     def __post_init__(self) -> None:
         if not self.scripted and not Path(self.policy).is_file():
@@ -64,9 +73,11 @@ class EvalSpec:
             )
         for name, allowed in (("map", MAP_NAMES), ("regime", REGIMES),
                               ("return_mode", RETURN_MODES), ("reward", REWARDS),
-                              ("bnps_update", BNPS_UPDATES)):  # fmt: skip
+                              ("bnps_update", BNPS_UPDATES), ("start", STARTS),
+                              ("warm_fleet", STRATEGIES)):  # fmt: skip
             check_choice(name, getattr(self, name), allowed)
-        for name, low in (("seed", 0), ("ticks", 1), ("warmup", 0), ("n_agents", 1)):
+        for name, low in (("seed", 0), ("ticks", 1), ("warmup", 0), ("n_agents", 1),
+                          ("warm_ticks", 1)):  # fmt: skip
             check_int(name, getattr(self, name), low)
         if self.warmup >= self.ticks:
             raise ValueError(
@@ -108,7 +119,9 @@ class EvalSpec:
 def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
     options = {"reward": spec.reward, "energy_weight": spec.energy_weight,
                "requirement_penalty": spec.requirement_penalty,
-               "bnps_update": spec.bnps_update}  # fmt: skip
+               "bnps_update": spec.bnps_update, "start": spec.start}  # fmt: skip
+    if spec.start == "warm":
+        options.update(warm_fleet=spec.warm_fleet, warm_ticks=spec.warm_ticks)
     if spec.scripted:
         from baselines.policies import ScriptedPolicy
 
@@ -138,7 +151,7 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
     windows: list[tuple[float, float]] = []
     reward_sum, reward_ticks = 0.0, 0
     while env.agents:
-        before = env.tick
+        before = env.tick  # from the episode's start, warm or not
         observations, rewards, _, _, infos = env.step(policy.act(observations, infos))
         windows += infos[env.possible_agents[0]]["windows"]
         if before >= spec.warmup:  # the steps that start after the warm-up, whole
@@ -202,8 +215,10 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per (policy, map): means over seeds and their standard errors (NaN for one seed).
 
     D, C, the met share and the saving (1 - C / C_ref) are over the windows after each
-    score's warm-up; ``D_tail`` and ``C_tail`` over the last fifth of the episode, so a
-    saving that fades is seen. Scores stored before C_ref was kept have no saving (None).
+    score's warm-up; ``c_min`` is the protocol's energy bound (``protocol_bound``) and
+    ``bound_fraction`` the share of its possible saving reached; ``D_tail`` and ``C_tail``
+    are over the last fifth of the episode, so a saving that fades is seen. Scores stored
+    before C_ref was kept have no saving (None).
     """
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for score in scores:
@@ -219,27 +234,42 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
         row: dict[str, Any] = {
             "policy": policy, "map": map_name, "seeds": len(group), "ticks": group[0]["ticks"],
             "warmup": group[0]["warmup"],
+            "start": json.loads(group[0]["spec"]).get("start", "paper"),
+            "d_req": group[0]["d_req"],
         }  # fmt: skip
         for name, values in (
             ("D", [s["D_mean"] for s in group]),
             ("met", [s["met_share"] for s in group if s["met_share"] is not None]),
             ("C", [s["C_mean"] for s in group]),
             ("saving", savings),
-            ("reward_per_tick", [s["reward_per_tick"] for s in group]),
         ):
             mean, se = _mean_se(values)
             column = {"D": "D_mean", "C": "C_mean", "met": "met_share"}.get(name, name)
             row[column], row[name + "_se"] = mean, se
             if name == "C":
                 row["c_reference"] = c_reference
+        bound = _bound(map_name, group[0]["d_req"], group[0]["n_agents"])
+        row["c_min"] = bound.c_min if bound else None
+        row["bound_fraction"] = (
+            bound.fraction_reached(row["saving"]) if bound and row["saving"] is not None else None
+        )
         row["D_tail"] = float(
             np.mean([s["D"][t].mean() for s, t in zip(group, tails, strict=True)])
         )
         row["C_tail"] = float(
             np.mean([s["C"][t].mean() for s, t in zip(group, tails, strict=True)])
         )
+        row["reward_per_tick"], row["reward_per_tick_se"] = _mean_se(
+            [s["reward_per_tick"] for s in group]
+        )
         rows.append(row)
     return rows
+
+
+@functools.cache
+def _bound(map_name: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
+    """The protocol's bound for a map's scores (None without a D_req)."""
+    return protocol_bound(map_name, d_req, n_agents) if d_req else None
 
 
 def _mean_se(values: list[float]) -> tuple[float | None, float | None]:

@@ -24,12 +24,13 @@ RESUMABLE = ("total_timesteps", "checkpoint_every")
 #: takes flat observations; training renders nothing).
 RECIPE_ENV_FIELDS = (
     "action_mode", "reward", "energy_weight", "requirement_penalty", "team_reward",
-    "obs_radius", "coarse_size", "sequential_decisions",
+    "obs_radius", "coarse_size", "sequential_decisions", "start", "warm_fleet", "warm_ticks",
 )  # fmt: skip
 #: The env of the recipes: a small window and coarse map, the fleet's mean reward. With its
 #: own reward a robot's energy outweighs its share of the requirement penalty: on map d the
 #: robots of such a run learned to stand still (C = 0, D = 8-9 D_req over 30,000 ticks).
-RECIPE_ENV = EnvConfig(obs_radius=3, coarse_size=4, team_reward=True)
+#: Episodes start staggered (b^i(0) = B_max (n - i) / n), near the fleet's steady duty cycle.
+RECIPE_ENV = EnvConfig(obs_radius=3, coarse_size=4, team_reward=True, start="staggered")
 
 
 @dataclass(frozen=True)
@@ -38,7 +39,8 @@ class Recipe:
 
     env: EnvConfig = RECIPE_ENV
     """The env's arguments (``ccpp_env.envs.EnvConfig``): the action mode, the reward and its
-    weights, the observation's window and coarse map. Its episode length is ``episode_ticks``."""
+    weights, the observation's window and coarse map, where training episodes start. Its
+    episode length is ``episode_ticks``."""
     algorithm: str = "ppo"
     """``ppo`` (SB3) or ``maskable_ppo`` (sb3-contrib, uses the action masks)."""
     map: str = "b"
@@ -82,9 +84,6 @@ class Recipe:
     """Whether the trained policy samples its actions when it acts (``load_policy``'s
     default): sampled strategy choices spread the robots over strategies, sampled moves
     jitter."""
-    initial_battery: str = "staggered"
-    """``staggered`` (b^i(0) = B_max (n - i) / n: episodes start near the fleet's steady duty
-    cycle) or ``full`` (the paper's start: every robot leaves and charges at once)."""
     checkpoint_every: int = 500_000
     """Agent-steps between checkpoints."""
     seed: int = 0
@@ -94,7 +93,7 @@ class Recipe:
         if not isinstance(self.env, EnvConfig):
             raise ValueError(f"env={self.env!r} is not valid; give a ccpp_env.envs.EnvConfig")
         choices = {
-            "algorithm": ALGORITHMS, "map": MAP_NAMES, "initial_battery": ("staggered", "full"),
+            "algorithm": ALGORITHMS, "map": MAP_NAMES,
         }  # fmt: skip
         for name, allowed in choices.items():
             check_choice(name, getattr(self, name), allowed)
@@ -143,7 +142,6 @@ class Recipe:
         length.update(episode_length(self.action_mode, self.episode_ticks))
         return {
             "map_name": self.map, "n_agents": self.n_agents,
-            "initial_battery": self.initial_battery,
             "env_config": dataclasses.replace(self.env, **length),
         }  # fmt: skip
 
@@ -162,11 +160,16 @@ class Recipe:
         """The recipe of ``as_dict``; unknown keys are an error.
 
         The env's fields may also stand beside the others, as in recipes written before the
-        recipe held an ``EnvConfig`` (the committed models carry such recipes).
+        recipe held an ``EnvConfig`` (the committed models carry such recipes), and their
+        ``initial_battery`` is the env's ``start`` (``full``: ``paper``).
         """
         values = dict(values)
         env = dict(values.pop("env", None) or {})
         env.update({name: values.pop(name) for name in ENV_FIELDS if name in values})
+        if "initial_battery" in values:
+            battery = values.pop("initial_battery")
+            check_choice("initial_battery", battery, ("staggered", "full"))
+            env.setdefault("start", "paper" if battery == "full" else "staggered")
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(values) - names)
         if unknown:

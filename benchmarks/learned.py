@@ -4,8 +4,9 @@ The models are ``--models/<mode>_<map>.zip`` (committed: ``benchmarks/results/mo
 A model that is missing, or every model with ``--retrain``, is trained first:
 ``baselines.learning.train`` runs the mode's default recipe into ``RUNS/<mode>_<map>``
 (resuming what an earlier run left) and copies the model there. Then every policy plays the
-same seeds for the same ticks from the same start (``baselines.evaluation``): the trained
-models and R, PGS and AMTDS/ESC with the usual and the Return behaviour. The recipes were
+same seeds for the same ticks from the same start (``--start``, for every policy whatever
+its recipe says; ``baselines.evaluation``): the trained models, R and PGS, and AMTDS/ESC
+under every regime (usual, Return charge, Return dock, Wait, both). The recipes were
 chosen on seeds 0-2, so the scores are on seeds 3-7; every mean is after the package's
 burn-in (``default_warmup``: 50,000 of 500,000 ticks). Scores go to a SQLite store
 (``--store``; a rerun plays only what is missing, so an interrupted run loses no finished
@@ -27,7 +28,11 @@ from ccpp_env.cli_args import parse_args
 from ccpp_env.cli_options import parse_seeds
 from ccpp_env.trial import default_warmup
 
-SCRIPTED = [("r", "usual"), ("pgs", "usual"), ("amtds-esc", "usual"), ("amtds-esc", "return")]
+#: The paper's agents beside the models: R and PGS, and AMTDS/ESC under every regime.
+SCRIPTED = [("r", "usual", "charge"), ("pgs", "usual", "charge"),
+            ("amtds-esc", "usual", "charge"), ("amtds-esc", "return", "charge"),
+            ("amtds-esc", "return", "dock"), ("amtds-esc", "wait", "charge"),
+            ("amtds-esc", "both", "charge")]  # fmt: skip
 LABELS = {"move": "ppo-move", "strategy": "maskable-ppo-strategy"}
 
 
@@ -45,6 +50,8 @@ class Args:
     """Ticks per scored episode."""
     warmup: int | None = None
     """Ticks left out of the means (default: the package's burn-in for ``ticks``)."""
+    start: str = "paper"
+    """Where every scored episode starts: ``paper``, ``staggered`` or ``warm``."""
     retrain: bool = False
     """Train every model again (resuming ``runs``), not only the missing ones."""
     runs: str = "runs"
@@ -84,9 +91,10 @@ def main() -> None:
     labels = {}
     for map_name in maps:
         for seed in parse_seeds(args.seeds):
-            common = dict(map=map_name, seed=seed, ticks=args.ticks, warmup=warmup)
-            for strategy, regime in SCRIPTED:
-                specs.append(EvalSpec(strategy, regime=regime, **common))
+            common = dict(map=map_name, seed=seed, ticks=args.ticks, warmup=warmup,
+                          start=args.start)  # fmt: skip
+            for strategy, regime, return_mode in SCRIPTED:
+                specs.append(EvalSpec(strategy, regime=regime, return_mode=return_mode, **common))
             for mode in modes:
                 spec = EvalSpec(str(models[mode, map_name]), **common)
                 labels[spec.key] = LABELS[mode]

@@ -153,6 +153,18 @@ def energy_lower_bound(
     )  # fmt: skip
 
 
+def protocol_bound(
+    map_name: str | GridMap, d_req: float | None = None, n_agents: int = 20
+) -> EnergyBound:
+    """The scoring protocol's yardstick: the bound every controller of the env obeys.
+
+    ``visit_rate`` with ``standing=True`` (the env's move mode may stand robots still), so
+    no score, scripted or learned, can pass it; a controller's ``bound_fraction`` is its
+    saving over this bound's ``max_saving``.
+    """
+    return energy_lower_bound(map_name, d_req, n_agents, standing=True)
+
+
 def ring_of(grid: GridMap) -> npt.NDArray[np.int64]:
     """(m,) each node's distance from the base (breadth-first, around walls); -1 if cut off."""
     index, rc = grid.node_index, grid.node_rc

@@ -19,7 +19,7 @@ from ccpp_env.core.metrics import accumulate_metrics, close_window, init_metrics
 from ccpp_env.core.visit_order import init_visit_order
 from ccpp_env.core.world import Battery, init_world, step_world
 from ccpp_env.maps import GridMap
-from ccpp_env.planning.codes import Gain
+from ccpp_env.planning.codes import Gain, Mode, Trip
 from ccpp_env.planning.controller import plan_fleet, record_tick
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
@@ -85,6 +85,35 @@ def new_episode(
         metrics=init_metrics(config.window, capacity),
         control=init_control(n),
         checks=init_check_log(check_capacity),
+    )
+
+
+def warm_start(
+    scripted: Static,
+    episode: Episode,
+    rng: np.random.Generator,
+    ticks: int,
+    config: ModelConfig,
+    capacity: int,
+    *,
+    free_patrols: bool,
+) -> Episode:
+    """``episode`` after ``ticks`` ticks of the scripted fleet of ``scripted``, handed on.
+
+    The world, the dirt, the visit times and the planners (trips, charges, Q(s), theta) go
+    on; the windows, the gains and the check log start afresh, so what is measured starts
+    at the warm state. With ``free_patrols`` (a controller that chooses moves) a robot on
+    its way to a target the scripted fleet chose decides afresh; a trip home goes on.
+    """
+    advance(scripted, episode, rng, ticks)
+    planners = episode.fleet.planners
+    if free_patrols:
+        patrol = (planners["mode"] == Mode.TRAVEL) & (planners["trip_kind"] == Trip.PATROL)
+        planners["mode"][patrol] = Mode.DECIDE
+    return episode._replace(
+        metrics=init_metrics(config.window, capacity),
+        control=init_control(config.n_agents),
+        checks=init_check_log(0),
     )
 
 

@@ -28,6 +28,10 @@ CONFIGS = {
         map_str=WALLED, n_agents=3, max_cycles=2000, action_mode="strategy", b_max=90.0,
         t_check=10, sequential_decisions=True, d_req=5.0,
     ),
+    "warm start, move": dict(map_name="d", n_agents=4, max_cycles=300, start="warm",
+                             warm_ticks=2000, warm_fleet="pgs"),
+    "warm start, strategy": dict(map_name="d", n_agents=4, max_cycles=300, max_ticks=3000,
+                                 action_mode="strategy", start="warm", warm_ticks=2000),
 }  # fmt: skip
 
 
@@ -215,6 +219,40 @@ def test_the_constrained_reward_over_strategy_steps_sums_the_ticks():
     assert total_cost > 0  # five robots cannot keep map d under 20
 
 
+@pytest.mark.parametrize("mode", ["move", "strategy"])
+def test_a_warm_start_is_the_scripted_fleet_after_warm_ticks(mode):
+    from ccpp_env.simulation import Simulation
+
+    length = {"max_cycles": 500} if mode == "move" else {"max_ticks": 500, "max_cycles": 10**6}
+    env = ccpp_env.parallel_env(map_name="d", n_agents=5, action_mode=mode, start="warm",
+                                warm_fleet="pgs", warm_ticks=3000, **length)  # fmt: skip
+    _, infos = env.reset(seed=7)
+    config = ccpp_env.ModelConfig(strategy="pgs", n_agents=5)
+    run = Simulation(ccpp_env.get_map("d"), config, seed=7, capacity=40)
+    run.run(3000 + (mode == "strategy"))  # strategy mode plays on to the first decisions
+    world = env.episode.world
+    np.testing.assert_array_equal(world.agents["position"], run.episode.world.agents["position"])
+    np.testing.assert_array_equal(world.agents["battery"], run.episode.world.agents["battery"])
+    np.testing.assert_array_equal(env.episode.dirt.amount, run.episode.dirt.amount)
+    assert infos["robot_0"]["tick"] == env.tick == (mode == "strategy")  # counted from the start
+    assert run.episode.dirt.amount.sum() > 0  # the floor is no longer clean
+    planners = env.episode.fleet.planners
+    if mode == "move":  # robots on the way to a target PGS chose decide afresh
+        assert not np.any((planners["mode"] == 0) & (planners["trip_kind"] == 0))
+    while env.agents:
+        *_, infos = env.step(dict.fromkeys(env.agents, 0))
+    assert env.tick == 500  # the episode's length counts from the warm state
+    assert env.episode.metrics.window[0].n_closed == 5  # and so do its windows
+
+
+def test_the_env_start_sets_the_batteries_and_initial_battery_is_refused():
+    staggered = ccpp_env.parallel_env(map_name="d", n_agents=4, start="staggered")
+    staggered.reset(seed=0)
+    assert staggered.world.agents["battery"].tolist() == [2700.0, 2025.0, 1350.0, 675.0]
+    with pytest.raises(ValueError, match="initial_battery='staggered' is not an env argument"):
+        ccpp_env.parallel_env(map_name="d", initial_battery="staggered")
+
+
 def test_windows_report_d_and_c_in_infos():
     env = ccpp_env.parallel_env(map_name="b", n_agents=2, max_cycles=250)
     env.reset(seed=0)
@@ -241,6 +279,9 @@ def test_windows_report_d_and_c_in_infos():
         ({"colour": "red"}, TypeError, "unknown argument.*colour"),
         ({"map_name": "q"}, ValueError, "map"),
         ({"team_reward": "yes"}, TypeError, "team_reward='yes'"),
+        ({"start": "late"}, ValueError, "start='late' is not valid.*paper, staggered, warm"),
+        ({"warm_fleet": "best"}, ValueError, "warm_fleet='best'"),
+        ({"warm_ticks": 0}, ValueError, "warm_ticks=0"),
     ],
 )
 def test_bad_arguments_name_themselves(kwargs, error, match):

@@ -225,8 +225,41 @@ def test_the_summary_gives_the_saving_against_c_ref_and_the_last_fifth():
     assert row["met_share"] == pytest.approx(np.mean([s["met_share"] for s in scores]))
     assert row["D_tail"] == pytest.approx(np.mean([s["D"][8:].mean() for s in scores]))  # 2 of 10
     assert row["C_tail"] == pytest.approx(np.mean([s["C"][8:].mean() for s in scores]))
+    bound = ccpp_env.bounds.protocol_bound("d", n_agents=5)  # D_req of map d: 110
+    assert row["c_min"] == bound.c_min and row["d_req"] == 110.0
+    assert row["bound_fraction"] == pytest.approx(row["saving"] / bound.max_saving)
     (alone,) = summarise(scores[:1])
     assert np.isnan(alone["D_se"])  # one seed has no standard error
+
+
+@pytest.mark.parametrize("start", ["paper", "staggered", "warm"])
+def test_every_policy_scored_under_the_protocol_starts_from_the_same_state(trained, start):
+    from baselines.evaluation import _policy_and_env
+
+    common = dict(map="d", n_agents=3, seed=5, ticks=300, start=start, warm_ticks=1500)
+    states = []
+    for policy in (str(trained["strategy"]), str(trained["move"]), "amtds-esc", "pgs"):
+        _, env = _policy_and_env(EvalSpec(policy, **common))
+        env.reset(seed=5)
+        world = env.episode.world
+        states.append((world.agents["position"].tolist(), world.agents["battery"].tolist(),
+                       env.episode.dirt.amount.tolist(), world.t_visit.tolist()))  # fmt: skip
+    strategy, move, *scripted = states
+    assert scripted[0] == scripted[1] == strategy  # all in strategy mode, one tick played
+    expected = {"paper": [2700.0] * 3, "staggered": [2700.0, 1800.0, 900.0]}
+    if start in expected:  # move mode, at tick 0
+        assert move[1] == expected[start]
+    else:  # warm: the state after the warm-up
+        assert max(move[3]) <= 1500 and sum(move[2]) > 0
+    # the learned policies' recipes start staggered: the protocol overrode them
+    assert load_policy(trained["move"]).recipe.env.start == "staggered"
+    same_mode = [EvalSpec(str(trained["strategy"]), **{**common, "seed": 5}) for _ in range(2)]
+    first, again = (_policy_and_env(spec)[1] for spec in same_mode)
+    obs_first, _ = first.reset(seed=5)
+    obs_again, _ = again.reset(seed=5)
+    for agent in first.possible_agents:  # same observations at step 0 for the same seed
+        np.testing.assert_array_equal(obs_first[agent]["observation"],
+                                      obs_again[agent]["observation"])  # fmt: skip
 
 
 def test_a_store_from_before_the_met_share_is_upgraded_in_place(tmp_path):
@@ -259,7 +292,7 @@ def test_ccpp_evaluate_prints_and_writes_a_summary(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "amtds-esc/return" in printed and "r/usual" in printed
     lines = out.read_text().splitlines()
-    assert lines[0].startswith("policy,map,seeds,ticks,warmup,D_mean,D_se,met_share,met_se")
+    assert lines[0].startswith("policy,map,seeds,ticks,warmup,start,d_req,D_mean,D_se,met_share")
     assert "c_reference,saving,saving_se" in lines[0] and "D_tail,C_tail" in lines[0]
     assert "burn-in of 200 ticks" in printed
     assert len(lines) == 3

@@ -115,7 +115,7 @@ def test_report_renders_figures_and_tables_from_a_small_database(tmp_path):
         lines = handle.read().splitlines()
     assert lines[0] == (
         "map,strategy,regime,return_mode,seeds,ticks,warmup,D_mean,D_se,met_share,met_se,"
-        "C_mean,C_se,c_reference,saving,saving_se,D_tail,C_tail"
+        "C_mean,C_se,c_reference,saving,saving_se,c_min,bound_fraction,D_tail,C_tail"
     )
     assert len(lines) == 1 + 2 * 3  # 2 strategies x (usual, return-charge, return-dock)
     first = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=0, warmup=300)
@@ -125,6 +125,9 @@ def test_report_renders_figures_and_tables_from_a_small_database(tmp_path):
     assert float(row[7]) == pytest.approx((first.D_mean + second.D_mean) / 2, 1e-3)
     assert float(row[9]) == pytest.approx((first.met_share + second.met_share) / 2, 1e-3)
     assert float(row[14]) == pytest.approx((first.saving + second.saving) / 2, abs=1e-3)
+    bound = ccpp_env.bounds.protocol_bound("d")
+    assert float(row[16]) == pytest.approx(bound.c_min, abs=1e-4)
+    assert float(row[17]) == pytest.approx(float(row[14]) / bound.max_saving, abs=1e-3)
     summary = (out / "summary.md").read_text()
     assert "| d | pgs | usual | charge | 2 |" in summary
     assert summary.startswith("Means over seeds (+- standard error) after a burn-in of 300 ticks")

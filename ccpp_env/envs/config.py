@@ -12,11 +12,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from ccpp_env.checks import check_bool, check_choice, check_int, check_number
-from ccpp_env.config import ModelConfig
+from ccpp_env.config import STRATEGIES, ModelConfig
 
 ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")
 REWARDS = ("paper", "dirt", "dirt_energy", "constrained")
+STARTS = ("paper", "staggered", "warm")
 #: Keyword arguments that say which map to play (``ccpp_env.maps.resolve_map``).
 MAP_ARGUMENTS = ("map_name", "map_str", "map_options", "legend")
 
@@ -53,12 +54,22 @@ class EnvConfig:
     """Side c of the coarse EL map of the whole floor (c^2 blocks)."""
     sequential_decisions: bool = False
     """Strategy mode: one deciding robot per step, in the scripted agents' order."""
+    start: str = "paper"
+    """Where episodes start: ``paper`` (tick 0, every robot full at the base, a clean floor),
+    ``staggered`` (tick 0 with b^i(0) = B_max (n - i) / n) or ``warm`` (the state the
+    scripted fleet ``warm_fleet`` reaches after ``warm_ticks`` from the paper's start)."""
+    warm_fleet: str = "amtds-esc"
+    """``start="warm"``: the strategy of the scripted fleet (usual regime) that warms up."""
+    warm_ticks: int = 50_000
+    """``start="warm"``: ticks of the warm-up (the package's burn-in of 500,000 ticks)."""
 
     def __post_init__(self) -> None:
         check_choice("action_mode", self.action_mode, ACTION_MODES)
         check_choice("reward", self.reward, REWARDS)
         check_choice("render_mode", self.render_mode, RENDER_MODES, none_ok=True)
-        for name in ("max_cycles", "obs_radius", "coarse_size"):
+        check_choice("start", self.start, STARTS)
+        check_choice("warm_fleet", self.warm_fleet, STRATEGIES)
+        for name in ("max_cycles", "obs_radius", "coarse_size", "warm_ticks"):
             check_int(name, getattr(self, name))
         check_int("max_ticks", self.max_ticks, none_ok=True)
         if self.max_ticks is not None and self.action_mode == "move":
@@ -89,6 +100,11 @@ def split_env_arguments(
     Raises:
         TypeError: for an unknown keyword, or env fields beside ``env_config``.
     """
+    if "initial_battery" in kwargs:
+        raise ValueError(
+            f"initial_battery={kwargs['initial_battery']!r} is not an env argument: the env's "
+            "start sets the batteries (start='paper': all full, start='staggered')"
+        )
     known = {*MAP_ARGUMENTS, *ENV_FIELDS, *MODEL_FIELDS, "env_config"}
     unknown = sorted(set(kwargs) - known)
     if unknown:

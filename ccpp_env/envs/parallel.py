@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import math
@@ -27,7 +28,7 @@ from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_s
 from ccpp_env.envs.rendering import ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map
 from ccpp_env.planning.codes import Action, Choice, Controller, Gain
-from ccpp_env.simulation import Episode, build_static, new_episode
+from ccpp_env.simulation import Episode, build_static, new_episode, warm_start
 
 
 class CCPPEnv(ParallelEnv):
@@ -103,8 +104,13 @@ class CCPPEnv(ParallelEnv):
 
     ## Starting State
 
-    All robots at the base with full batteries (``initial_battery="staggered"`` staggers
-    them), no dirt, every node last cleaned at tick 0.
+    ``start="paper"`` (default): all robots at the base with full batteries, no dirt, every
+    node last cleaned at tick 0. ``"staggered"``: the same with b^i(0) = B_max (n - i) / n,
+    near the fleet's steady duty cycle. ``"warm"``: the state the scripted fleet
+    ``warm_fleet`` (usual regime) reaches after ``warm_ticks`` ticks from the paper's start,
+    drawn from the episode's seed: the floor's dirt, the robots' places, batteries and trips
+    (in move mode a robot on its way to a scripted target decides afresh). It skips the
+    start's transient, for training and for scoring; ``tick`` and the windows count from it.
 
     ## Episode End
 
@@ -136,6 +142,9 @@ class CCPPEnv(ParallelEnv):
     | ``sequential_decisions`` | False | strategy mode: one deciding robot per step |
     | ``max_cycles`` | 10000 | env steps per episode |
     | ``max_ticks`` | None | simulation ticks per episode (None: no limit but max_cycles) |
+    | ``start`` | ``"paper"`` | ``"paper"``, ``"staggered"`` or ``"warm"`` (see Starting State) |
+    | ``warm_fleet`` | ``"amtds-esc"`` | the scripted strategy of a warm start's warm-up |
+    | ``warm_ticks`` | 50000 | ticks of a warm start's warm-up |
     | ``render_mode`` | None | ``"human"`` (prints the ANSI frame), ``"rgb_array"``, ``"ansi"`` |
     | ``flat_observation`` | False | observations without the action mask |
     | ``reward`` | ``"paper"`` | see Rewards; ``energy_weight`` 0.01, ``requirement_penalty`` 1.0 |
@@ -176,13 +185,16 @@ class CCPPEnv(ParallelEnv):
         self.env_config: EnvConfig = env_config
         s = env_config
         self.grid_map = resolve_map(**map_arguments)
-        self.config = ModelConfig.from_options(**model_options)
+        batteries = "staggered" if s.start == "staggered" else "full"
+        self.config = ModelConfig.from_options(**model_options, initial_battery=batteries)
         self.d_req = self.config.d_req if self.config.d_req is not None else self.grid_map.d_req
         self.render_mode = s.render_mode
         self.action_mode: str = s.action_mode
         self.max_cycles: int = s.max_cycles
         ticks = s.max_cycles if s.moves else s.max_ticks
         self.max_ticks: int = 2**62 if ticks is None else ticks
+        #: the simulation's clock at an episode's start (the warm-up's ticks, or 0)
+        self.start_tick: int = s.warm_ticks if s.start == "warm" else 0
         self.graph = build_graph(self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base)
         moves = s.moves
         self.n_actions = len(Action) if moves else len(Choice)
@@ -198,7 +210,12 @@ class CCPPEnv(ParallelEnv):
                 s.obs_radius,
             ),
             reward=self._reward_params(),
-            max_ticks=self.max_ticks,
+            max_ticks=self.start_tick + self.max_ticks,  # on the simulation's clock
+        )  # fmt: skip
+        self._warm_static = (
+            build_static(self.graph, dataclasses.replace(self.config, strategy=s.warm_fleet,
+                                                         regime="usual"), self.d_req)
+            if s.start == "warm" else None
         )  # fmt: skip
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
         self._capacity = math.ceil(window_ticks / self.config.window) + 1
@@ -254,8 +271,12 @@ class CCPPEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
             self._obs_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         n, static = self.config.n_agents, self._static
+        episode = new_episode(static.sim, self.config, self._rng, self._capacity)
+        if self._warm_static is not None:
+            episode = warm_start(self._warm_static, episode, self._rng, self.start_tick,
+                                 self.config, self._capacity, free_patrols=self._moves)  # fmt: skip
         self._copy = EnvCopy(
-            episode=new_episode(static.sim, self.config, self._rng, self._capacity),
+            episode=episode,
             rng=self._rng,
             obs_rng=self._rng if self._moves else self._obs_rng,  # move mode: one generator
             coarse_map=init_coarse_map(self.graph, self.env_config.coarse_size),
@@ -321,6 +342,7 @@ class CCPPEnv(ParallelEnv):
         self._steps += 1
         copy = self.copy
         tick, closed, dirt = copy.status.tolist()
+        tick -= self.start_tick
         truncated = tick >= self.max_ticks or self._steps >= self.max_cycles
         infos = self._infos(tick, int(ticks), self._new_windows(closed), dirt)
         if truncated:
@@ -352,8 +374,8 @@ class CCPPEnv(ParallelEnv):
 
     @property
     def tick(self) -> int:
-        """Ticks played in this episode."""
-        return int(self.copy.status[Status.TICK])
+        """Ticks played in this episode (from its start, warm or not)."""
+        return int(self.copy.status[Status.TICK]) - self.start_tick
 
     @property
     def world(self) -> Any:
@@ -423,7 +445,7 @@ class CCPPEnv(ParallelEnv):
         grid, graph = self.grid_map, self.graph
         cells = np.zeros((2, grid.height, grid.width), dtype=np.float32)
         amount = self.episode.dirt.amount.astype(np.float64)
-        el = graph.p * (self.tick - self.world.t_visit)
+        el = graph.p * (int(self.world.clock[0]) - self.world.t_visit)
         cells[0][graph.rc[:, 0], graph.rc[:, 1]] = amount / (1 + amount)
         cells[1][graph.rc[:, 0], graph.rc[:, 1]] = el / (1 + el)
         agents = self.world.agents

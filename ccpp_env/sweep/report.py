@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 from collections import defaultdict
@@ -12,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ccpp_env.bounds import EnergyBound, protocol_bound
 from ccpp_env.config import ModelConfig
 from ccpp_env.sweep.store import ResultStore
 from ccpp_env.trial import default_warmup, last_fifth, measured_windows
@@ -21,7 +23,7 @@ PANELS = (("usual", "charge"), ("return", "charge"), ("return", "dock"), ("wait"
           ("both", "charge"))  # fmt: skip
 CSV_COLUMNS = ("map", "strategy", "regime", "return_mode", "seeds", "ticks", "warmup",
                "D_mean", "D_se", "met_share", "met_se", "C_mean", "C_se", "c_reference",
-               "saving", "saving_se", "D_tail", "C_tail")  # fmt: skip
+               "saving", "saving_se", "c_min", "bound_fraction", "D_tail", "C_tail")  # fmt: skip
 
 
 def _mean_se(values: list[float]) -> tuple[float, float]:
@@ -50,6 +52,9 @@ def measures(row: dict[str, Any], warmup: int) -> dict[str, float]:
 def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """Means and standard errors over seeds of D, the met share, C and the saving.
 
+    ``c_min`` is the protocol's energy bound of the map (``ccpp_env.bounds.protocol_bound``)
+    and ``bound_fraction`` the share of its possible saving the mean saving reaches.
+
     One row per map, strategy, regime, Return reading, number of agents and trial length;
     every mean is over the windows after the package's burn-in (``default_warmup(ticks)``),
     and ``D_tail`` / ``C_tail`` are over the last fifth of the trial. ``both`` docks after a
@@ -69,18 +74,27 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
         met, met_se = _mean_se([v["met"] for v in values])
         c_mean, c_se = _mean_se([v["C"] for v in values])
         saving, saving_se = _mean_se([v["saving"] for v in values])
+        bound = _bound(m, members[0]["d_req"], agents)
         table.append(
             dict(
                 map=m, strategy=strategy, regime=regime, return_mode=mode, n_agents=agents,
                 seeds=len(members), ticks=ticks, warmup=warmup, D_mean=d_mean, D_se=d_se,
                 met_share=met, met_se=met_se, C_mean=c_mean, C_se=c_se,
                 c_reference=values[0]["c_reference"], saving=saving, saving_se=saving_se,
+                c_min=bound.c_min if bound else math.nan,
+                bound_fraction=bound.fraction_reached(saving) if bound else math.nan,
                 D_tail=float(np.mean([v["D_tail"] for v in values])),
                 C_tail=float(np.mean([v["C_tail"] for v in values])),
                 d_req=members[0]["d_req"], options=options,
             )
         )  # fmt: skip
     return table
+
+
+@functools.cache
+def _bound(map_name: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
+    """The scoring protocol's energy bound (``protocol_bound``) of a map; None without D_req."""
+    return protocol_bound(map_name, d_req, n_agents) if d_req else None
 
 
 def _options(row: dict[str, Any]) -> str:
@@ -182,10 +196,11 @@ def _markdown(
 ) -> None:
     """A Markdown table of ``rows`` under a line stating the burn-in.
 
-    Columns: the ``keys``, D (with ``full``), D/D_req, the met share, C, the saving, and the
+    Columns: the ``keys``, D (with ``full``), D/D_req, the met share, C, the saving, the
+    share of the protocol bound's possible saving it reaches, and the
     last fifth's D/D_req and C.
     """
-    head = [*keys, "D/D_req", "met", "C", "saving", "tail D/D_req", "tail C"]
+    head = [*keys, "D/D_req", "met", "C", "saving", "of bound", "tail D/D_req", "tail C"]
     if full:
         head.insert(len(keys), "D")
     burn_ins = sorted({(row["ticks"], row["warmup"]) for row in rows})
@@ -202,6 +217,7 @@ def _markdown(
             f"{_fmt(row['met_share'], 2)} +- {_fmt(row['met_se'], 2)}",
             f"{_fmt(row['C_mean'], 2)} +- {_fmt(row['C_se'], 2)}",
             f"{_fmt(100 * row['saving'], 1)}% +- {_fmt(100 * row['saving_se'], 1)}",
+            f"{_fmt(100 * row['bound_fraction'], 1)}%",
             _fmt(row["D_tail"] / d_req, 3),
             _fmt(row["C_tail"], 2),
         ]  # fmt: skip
