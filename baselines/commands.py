@@ -16,7 +16,7 @@ from typing import Any
 from ccpp_env.cli_args import add_dataclass_arguments
 from ccpp_env.cli_options import parse_seeds
 from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
-from ccpp_env.envs.config import ACTION_MODES, EnvConfig
+from ccpp_env.envs.config import ACTION_MODES, STARTS, EnvConfig
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.trial import default_warmup
 
@@ -75,14 +75,16 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
         "evaluate",
         help="score scripted agents or trained models on the same maps and seeds",
-        description="Score policies (baselines.evaluation): D, C, the fraction of windows "
-        "with D <= D_req and the fleet's reward per tick, over the windows after --warmup.",
+        description="Score policies (baselines.evaluation) under one protocol: every policy "
+        "starts from the same state (--start) and is measured over the same windows after "
+        "--warmup: D, the share of windows with D <= D_req, C, the saving against C_ref and "
+        "the share of the energy bound's possible saving it reaches, and the fleet's reward.",
     )
     parser.add_argument(
         "--policy", action="append", required=True, metavar="POLICY",
         help=f"a strategy ({', '.join(STRATEGIES)}), optionally with a regime as "
-        "STRATEGY/REGIME (e.g. amtds-esc/return, pgs/both), or the path of a model.zip "
-        "(repeatable)",
+        "STRATEGY/REGIME (e.g. amtds-esc/return, amtds-esc/return-dock, pgs/both; "
+        "STRATEGY/all: every regime), or the path of a model.zip (repeatable)",
     )  # fmt: skip
     parser.add_argument("--map", action="append", choices=MAP_NAMES, default=None,
                         help="paper map (repeatable; default: b)")  # fmt: skip
@@ -94,6 +96,13 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--return-mode", choices=RETURN_MODES, default="charge",
                         help="Return of scripted agents: charge or dock")  # fmt: skip
     parser.add_argument("--agents", type=int, default=20, help="robots (default: 20)")
+    parser.add_argument("--start", choices=STARTS, default="paper",
+                        help="where every policy's episodes start, whatever its recipe says "
+                        "(default: paper, all full at the base)")  # fmt: skip
+    parser.add_argument("--warm-fleet", choices=STRATEGIES, default="amtds-esc",
+                        help="--start warm: the scripted fleet that warms up")  # fmt: skip
+    parser.add_argument("--warm-ticks", type=int, default=50_000,
+                        help="--start warm: ticks of the warm-up (default: 50000)")  # fmt: skip
     acting = parser.add_mutually_exclusive_group()
     acting.add_argument(
         "--deterministic", dest="deterministic", action="store_const", const=True,
@@ -112,32 +121,44 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=evaluate_command)
 
 
-def _spec_arguments(policy: str) -> dict[str, Any]:
+#: What ``STRATEGY/all`` stands for: the paper's regimes, Return in both readings.
+ALL_REGIMES = (("usual", "charge"), ("return", "charge"), ("return", "dock"),
+               ("wait", "charge"), ("both", "charge"))  # fmt: skip
+
+
+def _spec_arguments(policy: str, return_mode: str = "charge") -> list[dict[str, Any]]:
+    """The EvalSpec arguments ``--policy`` names (``STRATEGY/all``: one per regime)."""
     if policy.endswith(".zip") or "/" in policy and Path(policy).exists():
-        return {"policy": policy}
+        return [{"policy": policy}]
     strategy, _, regime = policy.partition("/")
+    if regime == "all":
+        return [{"policy": strategy, "regime": r, "return_mode": m} for r, m in ALL_REGIMES]
+    if regime == "return-dock":
+        return [{"policy": strategy, "regime": "return", "return_mode": "dock"}]
     if regime and regime not in REGIMES:
         raise ValueError(
             f"policy={policy!r} is not valid; the regime after / must be one of "
-            f"{', '.join(REGIMES)}"
+            f"{', '.join(REGIMES)}, return-dock or all"
         )
-    return {"policy": strategy, "regime": regime or "usual"}
+    return [{"policy": strategy, "regime": regime or "usual", "return_mode": return_mode}]
 
 
 def evaluate_command(args: argparse.Namespace) -> int:
     """Score every policy x map x seed; print (and write) the summary."""
     from baselines.evaluation import EvalSpec, evaluate_all, summarise
 
-    if any(_spec_arguments(policy)["policy"] not in STRATEGIES for policy in args.policy):
+    chosen = [arguments for policy in args.policy
+              for arguments in _spec_arguments(policy, args.return_mode)]  # fmt: skip
+    if any(arguments["policy"] not in STRATEGIES for arguments in chosen):
         import torch
 
         torch.set_num_threads(1)  # one batch of robots per step: threads cost more than they give
     specs = [
-        EvalSpec(**_spec_arguments(policy), map=map_name, seed=seed, ticks=args.ticks,
+        EvalSpec(**arguments, map=map_name, seed=seed, ticks=args.ticks,
                  warmup=default_warmup(args.ticks) if args.warmup is None else args.warmup,
-                 return_mode=args.return_mode, n_agents=args.agents,
-                 deterministic=args.deterministic)
-        for policy in args.policy for map_name in (args.map or ["b"]) for seed in args.seeds
+                 n_agents=args.agents, deterministic=args.deterministic, start=args.start,
+                 warm_fleet=args.warm_fleet, warm_ticks=args.warm_ticks)
+        for arguments in chosen for map_name in (args.map or ["b"]) for seed in args.seeds
     ]  # fmt: skip
     scores = evaluate_all(specs, args.store, progress=not args.json)
     rows = summarise(scores)
@@ -147,19 +168,28 @@ def evaluate_command(args: argparse.Namespace) -> int:
         print(json.dumps(rows, indent=2))
         return 0
     warmups = sorted({row["warmup"] for row in rows})
-    print(f"means after a burn-in of {', '.join(map(str, warmups))} ticks, then over seeds "
-          "(+- standard error); tail: the last fifth of the episode")  # fmt: skip
-    print(f"{'policy':<22} {'map':>3} {'seeds':>5} {'D':>9} {'+- se':>7} {'D<=Dreq':>8} "
-          f"{'C':>7} {'saving':>7} {'D tail':>9} {'C tail':>7} {'reward/tick':>12}")  # fmt: skip
+    print(
+        f"start {args.start}; means after a burn-in of {', '.join(map(str, warmups))} ticks, "
+        "then over seeds (+- standard error); of bound: the share of the energy bound's "
+        "possible saving (ccpp_env.bounds.protocol_bound); tail: the last fifth"
+    )
+    print(f"{'policy':<22} {'map':>3} {'seeds':>5} {'D/Dreq':>7} {'+- se':>6} {'D<=Dreq':>8} "
+          f"{'C':>7} {'saving':>7} {'of bound':>8} {'D tail':>7} {'C tail':>7} "
+          f"{'reward/tick':>12}")  # fmt: skip
     for row in rows:
-        met = "-" if row["met_share"] is None else f"{row['met_share']:.3f}"
-        saving = "-" if row["saving"] is None else f"{row['saving']:.1%}"
+        d_req = row["d_req"] or float("nan")
         print(
-            f"{row['policy']:<22} {row['map']:>3} {row['seeds']:>5} {row['D_mean']:>9.2f} "
-            f"{row['D_se']:>7.2f} {met:>8} {row['C_mean']:>7.3f} {saving:>7} "
-            f"{row['D_tail']:>9.2f} {row['C_tail']:>7.3f} {row['reward_per_tick']:>12.3f}"
+            f"{row['policy']:<22} {row['map']:>3} {row['seeds']:>5} "
+            f"{row['D_mean'] / d_req:>7.3f} {row['D_se'] / d_req:>6.3f} "
+            f"{_percent(row['met_share'], 'f', 3):>8} {row['C_mean']:>7.3f} "
+            f"{_percent(row['saving']):>7} {_percent(row['bound_fraction']):>8} "
+            f"{row['D_tail'] / d_req:>7.3f} {row['C_tail']:>7.3f} {row['reward_per_tick']:>12.3f}"
         )
     return 0
+
+
+def _percent(value: float | None, kind: str = "%", digits: int = 1) -> str:
+    return "-" if value is None else f"{value:.{digits}{kind}}"
 
 
 def write_csv(rows: list[dict[str, Any]], path: Path) -> None:

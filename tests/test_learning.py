@@ -302,6 +302,23 @@ def test_ccpp_evaluate_prints_and_writes_a_summary(tmp_path, capsys):
     assert "policy='best' is not valid" in capsys.readouterr().err
 
 
+def test_ccpp_evaluate_scores_every_regime_from_one_warm_start(tmp_path, capsys):
+    out = tmp_path / "summary.csv"
+    code = ccpp(["evaluate", "--policy", "amtds-esc/all", "--map", "d", "--seeds", "0",
+                 "--ticks", "400", "--start", "warm", "--warm-ticks", "800", "--warm-fleet",
+                 "pgs", "--csv", str(out)])  # fmt: skip
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert printed.count("\namtds-esc/") == 5 and "amtds-esc/return-dock" in printed
+    assert printed.splitlines()[5].startswith("start warm; means after a burn-in of 40 ticks")
+    rows = out.read_text().splitlines()
+    assert len(rows) == 6 and all(",warm," in row for row in rows[1:])
+    spec = EvalSpec("amtds-esc", map="d", ticks=400, warmup=40, regime="both", start="warm",
+                    warm_ticks=800, warm_fleet="pgs")  # fmt: skip
+    both = next(r for r in rows if r.startswith("amtds-esc/both,"))
+    assert float(both.split(",")[7]) == pytest.approx(evaluate(spec)["D_mean"], abs=1e-4)
+
+
 def test_ccpp_train_and_the_example_write_model_zip(tmp_path):
     options = ["--map", "d", "--n-agents", "3", "--num-envs", "2", "--episode-ticks", "40",
                "--n-steps", "16", "--batch-size", "48", "--hidden", "16", "--layers", "1",
