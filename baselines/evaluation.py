@@ -216,7 +216,8 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
     D, C, the met share and the saving (1 - C / C_ref) are over the windows after each
     score's warm-up; ``c_min`` is the protocol's energy bound (``protocol_bound``) and
-    ``bound_fraction`` the share of its possible saving reached; ``D_tail`` and ``C_tail``
+    ``bound_fraction`` the share of its possible saving reached (None where the mean D
+    exceeds D_req: the bound holds only within it); ``D_tail`` and ``C_tail``
     are over the last fifth of the episode, so a saving that fades is seen. Scores stored
     before C_ref was kept have no saving (None).
     """
@@ -250,9 +251,11 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 row["c_reference"] = c_reference
         bound = _bound(map_name, group[0]["d_req"], group[0]["n_agents"])
         row["c_min"] = bound.c_min if bound else None
-        row["bound_fraction"] = (
-            bound.fraction_reached(row["saving"]) if bound and row["saving"] is not None else None
-        )
+        row["bound_fraction"] = row["bound_fraction_se"] = None
+        meets = bound is not None and row["D_mean"] <= bound.d_req  # where the bound holds
+        if bound is not None and meets and row["saving"] is not None:
+            row["bound_fraction"] = bound.fraction_reached(row["saving"])
+            row["bound_fraction_se"] = row["saving_se"] / bound.max_saving
         row["D_tail"] = float(
             np.mean([s["D"][t].mean() for s, t in zip(group, tails, strict=True)])
         )

@@ -229,3 +229,16 @@ def test_the_derivation_document_runs_and_its_table_is_what_the_code_gives():
             bound = energy_lower_bound(name, kind=kind)
             assert cell.strip() == f"{bound.c_min:.3f} ({bound.max_saving:.1%})", (name, kind)
         assert standing.strip() == f"{energy_lower_bound(name, standing=True).c_min:.3f}"
+
+
+def test_the_committed_bounds_tables_are_what_benchmarks_bounds_computes():
+    import runpy
+
+    root = Path(__file__).resolve().parents[1]
+    script = runpy.run_path(str(root / "benchmarks" / "bounds.py"))
+    lines = script["table"]()
+    committed = (root / "benchmarks" / "results" / "bounds.md").read_text()
+    for name in ("README.md", "REPRODUCTION.md"):
+        text = (root / name).read_text()
+        assert all(line in text for line in lines[2:]), name
+    assert all(line in committed for line in lines)

@@ -1,15 +1,16 @@
-"""The README's Python blocks run as written."""
+"""The Python blocks of the README and of docs/rewards.md run as written."""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 
 
-def python_blocks() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S)
+def python_blocks(path: Path = README) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", path.read_text(encoding="utf-8"), re.S)
 
 
 def test_readme_has_python_examples_and_they_run(tmp_path, monkeypatch):
@@ -18,3 +19,11 @@ def test_readme_has_python_examples_and_they_run(tmp_path, monkeypatch):
     assert blocks
     for block in blocks:
         exec(compile(block, str(README), "exec"), {})
+
+
+def test_the_rewards_document_example_runs():
+    blocks = python_blocks(ROOT / "docs" / "rewards.md")
+    assert len(blocks) == 1
+    namespace: dict = {}
+    exec(compile(blocks[0], "docs/rewards.md", "exec"), namespace)
+    assert namespace["energy_share"] <= 0 and namespace["cost"] >= 0

@@ -64,8 +64,9 @@ def read_learned() -> list[dict[str, str]]:
 
 def test_the_learned_table_sets_ppo_beside_the_paper_agents_on_maps_b_and_d():
     rows = read_learned()
-    policies = {"r/usual", "pgs/usual", "amtds-esc/usual", "amtds-esc/return", "ppo-move",
-                "maskable-ppo-strategy"}  # fmt: skip
+    regimes = ("usual", "return", "return-dock", "wait", "both")  # every regime of AMTDS/ESC
+    policies = {"r/usual", "pgs/usual", "ppo-move", "maskable-ppo-strategy",
+                *(f"amtds-esc/{regime}" for regime in regimes)}  # fmt: skip
     assert {(r["policy"], r["map"]) for r in rows} == {(p, m) for p in policies for m in "bd"}
     for map_name in "bd":
         reward = {r["policy"]: float(r["reward_per_tick"]) for r in rows if r["map"] == map_name}
@@ -73,19 +74,27 @@ def test_the_learned_table_sets_ppo_beside_the_paper_agents_on_maps_b_and_d():
     assert all(r["train_seconds"] for r in rows if "ppo" in r["policy"])
 
 
-def test_the_learned_strategy_policy_reruns_to_its_committed_scores():
+def test_the_learned_scores_are_after_the_burn_in_on_seeds_the_recipes_were_not_chosen_on():
+    rows = read_learned()
+    assert {(r["seeds"], r["ticks"], r["warmup"]) for r in rows} == {("5", "500000", "50000")}
+    with (RESULTS / "learned_seeds.csv").open(encoding="utf-8") as handle:
+        seeds = {int(row["seed"]) for row in csv.DictReader(handle)}
+    assert seeds == {3, 4, 5, 6, 7}  # docs/learning.md: the recipes were chosen on seeds 0-2
+    for row in rows:
+        assert 0.0 <= float(row["met_share"]) <= 1.0 and float(row["c_reference"]) == 15.0
+        assert row["start"] == "paper"  # every policy from the same start, whatever its recipe
+
+
+@pytest.mark.slow
+def test_the_learned_strategy_policy_reruns_to_its_committed_score():
     pytest.importorskip("sb3_contrib")
     from baselines.evaluation import EvalSpec, evaluate
 
-    row = next(r for r in read_learned()
-               if (r["policy"], r["map"]) == ("maskable-ppo-strategy", "d"))  # fmt: skip
+    with (RESULTS / "learned_seeds.csv").open(encoding="utf-8") as handle:
+        row = next(r for r in csv.DictReader(handle)
+                   if (r["policy"], r["map"]) == ("maskable-ppo-strategy", "d"))  # fmt: skip
     model = RESULTS / "models" / "strategy_d.zip"
-    scores = [
-        evaluate(EvalSpec(str(model), map="d", seed=seed, ticks=int(row["ticks"]),
-                          warmup=int(row["warmup"]), bnps_update="fallback"))
-        for seed in range(int(row["seeds"]))
-    ]  # fmt: skip
-    assert np.mean([s["D_mean"] for s in scores]) == pytest.approx(float(row["D_mean"]), abs=1e-3)
-    assert np.mean([s["reward_per_tick"] for s in scores]) == pytest.approx(
-        float(row["reward_per_tick"]), abs=1e-3
-    )
+    score = evaluate(EvalSpec(str(model), map="d", seed=int(row["seed"]), ticks=int(row["ticks"]),
+                              warmup=int(row["warmup"])))  # fmt: skip
+    for column in ("D_mean", "met_share", "C_mean", "reward_per_tick"):
+        assert score[column] == pytest.approx(float(row[column]), abs=1e-3), column

@@ -115,7 +115,8 @@ def test_report_renders_figures_and_tables_from_a_small_database(tmp_path):
         lines = handle.read().splitlines()
     assert lines[0] == (
         "map,strategy,regime,return_mode,seeds,ticks,warmup,D_mean,D_se,met_share,met_se,"
-        "C_mean,C_se,c_reference,saving,saving_se,c_min,bound_fraction,D_tail,C_tail"
+        "C_mean,C_se,c_reference,saving,saving_se,c_min,bound_fraction,bound_fraction_se,"
+        "D_tail,C_tail"
     )
     assert len(lines) == 1 + 2 * 3  # 2 strategies x (usual, return-charge, return-dock)
     first = ccpp_env.run_trial("d", "amtds-esc", "return", 3000, seed=0, warmup=300)

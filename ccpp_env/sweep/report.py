@@ -23,7 +23,8 @@ PANELS = (("usual", "charge"), ("return", "charge"), ("return", "dock"), ("wait"
           ("both", "charge"))  # fmt: skip
 CSV_COLUMNS = ("map", "strategy", "regime", "return_mode", "seeds", "ticks", "warmup",
                "D_mean", "D_se", "met_share", "met_se", "C_mean", "C_se", "c_reference",
-               "saving", "saving_se", "c_min", "bound_fraction", "D_tail", "C_tail")  # fmt: skip
+               "saving", "saving_se", "c_min", "bound_fraction", "bound_fraction_se", "D_tail",
+               "C_tail")  # fmt: skip
 
 
 def _mean_se(values: list[float]) -> tuple[float, float]:
@@ -53,7 +54,8 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """Means and standard errors over seeds of D, the met share, C and the saving.
 
     ``c_min`` is the protocol's energy bound of the map (``ccpp_env.bounds.protocol_bound``)
-    and ``bound_fraction`` the share of its possible saving the mean saving reaches.
+    and ``bound_fraction`` the share of its possible saving the mean saving reaches (NaN
+    where the mean D exceeds D_req: the bound holds only within it).
 
     One row per map, strategy, regime, Return reading, number of agents and trial length;
     every mean is over the windows after the package's burn-in (``default_warmup(ticks)``),
@@ -75,6 +77,7 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
         c_mean, c_se = _mean_se([v["C"] for v in values])
         saving, saving_se = _mean_se([v["saving"] for v in values])
         bound = _bound(m, members[0]["d_req"], agents)
+        holds = bound is not None and d_mean <= bound.d_req  # the bound holds only within D_req
         table.append(
             dict(
                 map=m, strategy=strategy, regime=regime, return_mode=mode, n_agents=agents,
@@ -82,7 +85,8 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
                 met_share=met, met_se=met_se, C_mean=c_mean, C_se=c_se,
                 c_reference=values[0]["c_reference"], saving=saving, saving_se=saving_se,
                 c_min=bound.c_min if bound else math.nan,
-                bound_fraction=bound.fraction_reached(saving) if bound else math.nan,
+                bound_fraction=bound.fraction_reached(saving) if bound and holds else math.nan,
+                bound_fraction_se=saving_se / bound.max_saving if bound and holds else math.nan,
                 D_tail=float(np.mean([v["D_tail"] for v in values])),
                 C_tail=float(np.mean([v["C_tail"] for v in values])),
                 d_req=members[0]["d_req"], options=options,
