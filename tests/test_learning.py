@@ -262,6 +262,19 @@ def test_every_policy_scored_under_the_protocol_starts_from_the_same_state(train
                                       obs_again[agent]["observation"])  # fmt: skip
 
 
+def test_a_recipe_may_train_from_a_warm_start_and_old_recipes_keep_their_start():
+    recipe = default_recipe(
+        "strategy", map="d", n_agents=3, start="warm", warm_ticks=500, batch_size=256
+    )
+    env = ccpp_env.parallel_env(**recipe.env_kwargs())
+    env.reset(seed=1)
+    assert env.tick <= 1 and env.episode.dirt.amount.sum() > 0  # past the clean start
+    legacy = Recipe.from_dict({**recipe.as_dict(), "env": {"action_mode": "move"},
+                               "initial_battery": "full"})  # fmt: skip
+    assert legacy.env.start == "paper"
+    assert default_recipe("move").env.start == "staggered"
+
+
 def test_a_store_from_before_the_met_share_is_upgraded_in_place(tmp_path):
     import sqlite3
 
