@@ -26,8 +26,15 @@ STRATEGIES = {
     "amtds": Controller.AMTDS,
     "amtds-esc": Controller.AMTDS_ESC,
 }
-#: Behaviour regimes: no energy saving, Return, Wait, and Return (docking) plus Wait.
-REGIMES = ("usual", "return", "wait", "both")
+#: The paper's behaviour regimes: no energy saving, Return, Wait, Return (docking) plus Wait.
+PAPER_REGIMES = ("usual", "return", "wait", "both")
+#: Every regime: the paper's, and ``release`` (a charged robot stays at the base while the
+#: fleet's estimate of D_t is below (1 - release_margin) D_req; ``docs/controllers.md``).
+REGIMES = (*PAPER_REGIMES, "release")
+#: What the ``release`` regime estimates D_t from: the shared visit times, or the true floor.
+RELEASE_ESTIMATES = ("visit_times", "true")
+#: What PGS ranks nodes by: EL = P_v (t - t_visit^v) (the paper), or sqrt(P_v) (t - t_visit^v).
+PGS_WEIGHTS = ("p", "sqrt_p")
 RETURN_MODES = ("charge", "dock")
 INITIAL_BATTERIES = ("full", "staggered")
 RS_RULES = ("farthest", "nearest")
@@ -43,6 +50,8 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "strategy": tuple(STRATEGIES),
     "regime": REGIMES,
     "return_mode": RETURN_MODES,
+    "release_estimate": RELEASE_ESTIMATES,
+    "pgs_weight": PGS_WEIGHTS,
     "initial_battery": INITIAL_BATTERIES,
     "rs_rule": RS_RULES,
     "path_rule": tuple(PATH_RULES),
@@ -138,17 +147,30 @@ class ModelConfig:
     """[recon] EL for tick t's plans: at the ``decision`` time t - 1, or at the ``tick`` t."""
     window: int = 100
     """Ticks per measurement window t_e - t_s of eqs. (7)-(8) (Sec. 5.1: 100)."""
+    release_estimate: str = "visit_times"
+    """``release``: D_t's estimate, sum_v P_v (t - t_visit^v) from the shared visit times
+    (``visit_times``, unbiased, what the paper's robots know) or the true D_t (``true``)."""
+    release_margin: float = 0.1
+    """``release``: a charged robot stays at the base while the estimate is below
+    (1 - release_margin) D_req."""
+    release_gap: int = 20
+    """``release``: ticks between two robots leaving the base (pooled at the base)."""
+    pgs_weight: str = "p"
+    """What PGS (alone, in BNPS's fallback and in AMTDS) ranks by: ``p``, EL = P_v (t - t_visit)
+    (the paper), or ``sqrt_p``, sqrt(P_v) (t - t_visit): greedy on it visits nodes at rates
+    proportional to sqrt(P_v), the energy bound's allocation (``docs/bounds.md``)."""
 
     def __post_init__(self) -> None:
         for name, allowed in CHOICES.items():
             check_choice(name, getattr(self, name), allowed)
         integers = ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l", "t_check")
-        for name in (*integers, "t_wait", "window"):
+        for name in (*integers, "t_wait", "window", "release_gap"):
             check_int(name, getattr(self, name))
         for name in ("b_max", "b_cons", "k_charge"):
             check_number(name, getattr(self, name), minimum=0, above=True)
         for name in ("bnps_alpha", "epsilon", "q_alpha", "k_return"):
             check_number(name, getattr(self, name), minimum=0, maximum=1)
+        check_number("release_margin", self.release_margin, minimum=0, maximum=1)
         check_number("q_init", self.q_init)
         if self.d_req is not None:
             check_number("d_req", self.d_req, minimum=0, above=True)
@@ -204,7 +226,7 @@ class ModelConfig:
             update_on_forced=self.update_on_forced,
             path_rule=int(PATH_RULES[self.path_rule]),
             use_return=self.regime in ("return", "both"),
-            use_wait=self.regime in ("wait", "both"),
+            use_wait=self.regime in ("wait", "both", "release"),
             dock=self.regime == "both" or self.return_mode == "dock",
             n_range=self.n_range,
             estimate_distinct=self.requirement_sample == "distinct",
@@ -223,4 +245,9 @@ class ModelConfig:
             b_cons=float(self.b_cons),
             el_lag=EL_TIMES[self.el_time],
             sequential=False,
+            release=self.regime == "release",
+            release_true=self.release_estimate == "true",
+            release_target=(1.0 - float(self.release_margin))
+            * (float(d_req) if d_req is not None else math.inf),
+            release_gap=self.release_gap,
         )

@@ -80,7 +80,7 @@ def new_episode(
     return Episode(
         world=init_world(n, m, graph.base, initial_batteries(config)),
         dirt=init_dirt(graph.p, rng),
-        order=init_visit_order(graph.p),
+        order=init_visit_order(np.sqrt(graph.p) if config.pgs_weight == "sqrt_p" else graph.p),
         fleet=init_fleet(n, graph.base, static.params, config.q_init),
         metrics=init_metrics(config.window, capacity),
         control=init_control(n),

@@ -24,7 +24,8 @@ NONE = -1
 NODE_DTYPE = record_dtype(
     [("node_class", np.int64), ("pool_pos", np.int64), ("prev", np.int64), ("next", np.int64)]
 )
-#: Per class: P, its pool segment, and the ends of its list (-1 when empty).
+#: Per class: its weight in the EL ranking (P, or sqrt(P) with ``pgs_weight="sqrt_p"``), its pool
+#: segment, and the ends of its list (-1 when empty).
 CLASS_DTYPE = record_dtype(
     [
         ("p", np.float64),

@@ -38,6 +38,7 @@ from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.paths import can_reach, planned_path_dirt
+from ccpp_env.planning.release import hold_at_base
 from ccpp_env.planning.strategies import (
     target_bnps,
     target_pgs,
@@ -105,14 +106,17 @@ def wants_to_save(
 ) -> bool:
     """Requirement estimation, then self-contribution: take an energy-saving action?
 
-    False before agent i has visited ``min_visited`` distinct nodes or when the requirement
-    is estimated unmet (eq. 9); otherwise True with probability P_act (eqs. 10-13), where U_f
+    In the ``release`` regime the Wait test is ``hold_at_base`` instead. Otherwise: False
+    before agent i has visited ``min_visited`` distinct nodes or when the requirement is
+    estimated unmet (eq. 9); otherwise True with probability P_act (eqs. 10-13), where U_f
     is measured along the path to ``target``, the next target already chosen. ``kind`` (a
     ``Check``) names the test in ``episode.checks`` when that log keeps tests: then U_s, U_l,
     U_f and P_act are computed for unmet estimates too (they draw no random numbers).
     """
     graph, params = static.graph, static.params
     world, fleet, log = episode.world, episode.fleet, episode.checks
+    if params.release and kind == Check.WAIT:  # the release regime's test at the base
+        return hold_at_base(i, t, kind, static, episode)
     agent = world.agents[i]
     if agent.n_visited < params.min_visited:
         return False

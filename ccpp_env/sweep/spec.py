@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from ccpp_env.checks import check_choice, check_int
-from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES, ModelConfig
+from ccpp_env.config import PAPER_REGIMES, REGIMES, RETURN_MODES, STRATEGIES, ModelConfig
 from ccpp_env.maps import MAP_NAMES
 
 
@@ -69,11 +69,14 @@ class TrialSpec:
         )  # fmt: skip
 
 
-def _names(value: str | Sequence[str], allowed: Iterable[str], what: str) -> list[str]:
+def _names(
+    value: str | Sequence[str], allowed: Iterable[str], what: str, every: Iterable[str] = ()
+) -> list[str]:
+    """The names ``value`` lists; ``all`` stands for ``every`` (default: all allowed)."""
     allowed = list(allowed)
     names = value.split(",") if isinstance(value, str) else list(value)
     if names == ["all"]:
-        return allowed
+        return list(every) or allowed
     bad = [name for name in names if name not in allowed]
     if bad:
         raise ValueError(f"{what}={','.join(bad)!r} is not valid; choose from {', '.join(allowed)}")
@@ -104,7 +107,7 @@ def expand_grid(
     for map_name, strategy, regime, agents, values, seed in itertools.product(
         _names(maps, MAP_NAMES, "maps"),
         _names(strategies, STRATEGIES, "strategies"),
-        _names(regimes, REGIMES, "regimes"),
+        _names(regimes, REGIMES, "regimes", PAPER_REGIMES),  # all: the paper's
         n_agents,
         itertools.product(*(grid_options[name] for name in option_names)),
         seed_list,
