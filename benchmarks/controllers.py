@@ -1,0 +1,184 @@
+"""Controllers against the energy bound: ``results/controllers.csv`` and ``controllers.png``.
+
+Per paper map, under the scoring protocol (the paper's start, 500,000 ticks, means over the
+windows after 50,000 ticks, then over seeds 3-7 with standard errors): AMTDS/ESC under the
+paper's five regimes, the ``release`` fleets (``docs/controllers.md``), and the trained
+models of ``results/learned.csv`` (the same protocol and seeds, scored by
+``benchmarks/learned.py``). Each row gives D/D_req, the met share, C, the saving and the share
+of the protocol bound's possible saving. The release margins were chosen on seeds 10-11
+(``MARGINS``: the largest saving with a met share of at least 0.9 there, else the highest met
+share). The trials go through the sweep runner into ``--db`` (resumable: a rerun plays only
+what is missing); the plot is saving against D/D_req, one panel per map.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ccpp_env.cli_args import parse_args
+from ccpp_env.cli_options import parse_seeds
+from ccpp_env.maps import MAP_NAMES
+from ccpp_env.sweep import ResultStore, TrialSpec, run_sweep
+from ccpp_env.sweep.report import summarize
+
+RESULTS = Path(__file__).resolve().parent / "results"
+#: release_margin per map, chosen on seeds 10-11 (docs/controllers.md gives the tuning runs).
+MARGINS = {"a": 0.15, "b": 0.2, "c": 0.3, "d": 0.1}
+#: The paper's regimes of AMTDS/ESC: label -> (regime, options).
+PAPER = {
+    "amtds-esc/usual": ("usual", {}),
+    "amtds-esc/return": ("return", {}),
+    "amtds-esc/return-dock": ("return", {"return_mode": "dock"}),
+    "amtds-esc/wait": ("wait", {}),
+    "amtds-esc/both": ("both", {}),
+}
+
+
+def controllers(map_name: str) -> dict[str, tuple[str, dict[str, Any]]]:
+    """Label -> (regime, options) of every scripted controller on ``map_name``."""
+    margin = MARGINS[map_name]
+    release = {"release_margin": margin}
+    return {
+        **PAPER,
+        "release (visit times)": ("release", {**release}),
+        "release (visit times, sqrt P)": ("release", {**release, "pgs_weight": "sqrt_p"}),
+        "release (true D, sqrt P)": (
+            "release", {**release, "pgs_weight": "sqrt_p", "release_estimate": "true"}
+        ),
+    }  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Args:
+    """Options of the benchmark."""
+
+    seeds: str = "3-7"
+    """Seeds of every trial (the margins were chosen on 10-11)."""
+    ticks: int = 500_000
+    """Ticks per trial."""
+    workers: int = 2
+    """Worker processes of the sweep runner."""
+    db: str = str(RESULTS / "controllers.sqlite")
+    """The sweep's results file (not committed)."""
+    out: str = str(RESULTS / "controllers.csv")
+    """The table."""
+    plot: str = str(RESULTS / "controllers.png")
+    """The figure (needs matplotlib; skipped without it)."""
+
+
+def main() -> None:
+    args = parse_args(Args, description=__doc__ or "")
+    specs: list[TrialSpec] = []
+    labels: dict[tuple[str, str, str, str], str] = {}
+    for map_name in MAP_NAMES:
+        for label, (regime, options) in controllers(map_name).items():
+            options_key = ", ".join(f"{k}={v}" for k, v in sorted(options.items())
+                                    if k != "return_mode")  # fmt: skip
+            mode = options.get("return_mode", "charge") if regime == "return" else None
+            labels[map_name, regime, mode or "", options_key] = label
+            for seed in parse_seeds(args.seeds):
+                specs.append(TrialSpec(map_name, "amtds-esc", regime, seed, ticks=args.ticks,
+                                       options=tuple(sorted(options.items()))))  # fmt: skip
+    summary = run_sweep(specs, args.db, workers=args.workers, progress=True)
+    print(f"{summary.ran} trials run, {summary.already_stored} already stored")
+    keys = {spec.key for spec in specs}
+    with ResultStore(args.db) as store:
+        rows = [row for row in store.rows() if row["key"] in keys]
+    table = []
+    for row in summarize(rows):
+        mode = row["return_mode"] if row["regime"] == "return" else ""
+        name = labels.get((row["map"], row["regime"], mode, row["options"]))
+        if name is not None:
+            table.append({"controller": name, **_columns(row)})
+    table += _learned()
+    table.sort(key=lambda r: (r["map"], r["controller"]))
+    _write(table, Path(args.out))
+    _plot(table, Path(args.plot))
+    for r in table:
+        print(f"{r['map']} {r['controller']:<32} D/D_req {r['D_over_D_req']:.3f} met "
+              f"{r['met_share']:.2f} C {r['C_mean']:6.2f} saving {r['saving']:6.1%} of bound "
+              f"{_fraction(r)}")  # fmt: skip
+
+
+COLUMNS = ("map", "controller", "seeds", "ticks", "warmup", "D_over_D_req", "D_se_over_D_req",
+           "met_share", "met_se", "C_mean", "C_se", "saving", "saving_se", "c_min",
+           "bound_fraction", "bound_fraction_se", "C_tail", "c_reference")  # fmt: skip
+
+
+def _columns(row: dict[str, Any]) -> dict[str, Any]:
+    d_req = float(row["d_req"])
+    return {
+        "map": row["map"], "seeds": int(row["seeds"]), "ticks": int(row["ticks"]),
+        "warmup": int(row["warmup"]), "c_reference": row["c_reference"],
+        "D_over_D_req": row["D_mean"] / d_req, "D_se_over_D_req": row["D_se"] / d_req,
+        "met_share": row["met_share"], "met_se": row["met_se"], "C_mean": row["C_mean"],
+        "C_se": row["C_se"], "saving": row["saving"], "saving_se": row["saving_se"],
+        "c_min": row["c_min"], "bound_fraction": row["bound_fraction"],
+        "bound_fraction_se": row["bound_fraction_se"], "C_tail": row["C_tail"],
+    }  # fmt: skip
+
+
+def _learned() -> list[dict[str, Any]]:
+    """The trained models' rows of ``learned.csv`` (the same protocol and seeds)."""
+    rows = []
+    with (RESULTS / "learned.csv").open(encoding="utf-8") as handle:
+        for row in csv.DictReader(handle):
+            if "ppo" not in row["policy"]:
+                continue
+            values: dict[str, Any] = {k: (float(v) if v not in ("", None) else float("nan"))
+                                      for k, v in row.items()
+                                      if k not in ("policy", "map", "start")}  # fmt: skip
+            values.update(map=row["map"], controller=row["policy"])
+            rows.append({"controller": row["policy"], **_columns(values)})
+    return rows
+
+
+def _fraction(row: dict[str, Any]) -> str:
+    value = row["bound_fraction"]
+    return "-" if value != value else f"{value:.1%}"  # NaN: the mean D exceeds D_req
+
+
+def _write(table: list[dict[str, Any]], path: Path) -> None:
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, COLUMNS)
+        writer.writeheader()
+        for row in table:
+            writer.writerow({k: (round(v, 4) if isinstance(v, float) else v)
+                             for k, v in row.items()})  # fmt: skip
+
+
+def _plot(table: list[dict[str, Any]], path: Path) -> None:
+    try:
+        import matplotlib
+    except ImportError:
+        print("matplotlib is not installed: no plot")
+        return
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, len(MAP_NAMES), figsize=(4.2 * len(MAP_NAMES), 4.2))
+    for axis, map_name in zip(axes, MAP_NAMES, strict=True):
+        rows = [r for r in table if r["map"] == map_name and r["D_over_D_req"] < 3]
+        for r in rows:
+            marker = "s" if "release" in r["controller"] else ("^" if "ppo" in r["controller"]
+                                                               else "o")  # fmt: skip
+            axis.errorbar(r["D_over_D_req"], 100 * r["saving"], xerr=r["D_se_over_D_req"],
+                          yerr=100 * r["saving_se"], fmt=marker, label=r["controller"])  # fmt: skip
+        if rows:
+            best = 1 - rows[0]["c_min"] / rows[0]["c_reference"]
+            axis.axhline(100 * best, color="red", linestyle="--", linewidth=1)
+        axis.axvline(1.0, color="grey", linestyle=":", linewidth=1)
+        axis.set_title(f"map ({map_name}); dashed: the bound's saving")
+        axis.set_xlabel("D / D_req")
+        axis.set_ylabel("saving (%)")
+    axes[-1].legend(fontsize=6)
+    figure.tight_layout()
+    figure.savefig(path, dpi=80)
+    plt.close(figure)
+
+
+if __name__ == "__main__":
+    main()
