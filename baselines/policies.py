@@ -34,7 +34,8 @@ class ScriptedPolicy:
 
     Args:
         strategy: a name of ``ccpp_env.STRATEGIES``.
-        regime: ``usual``, ``return``, ``wait`` or ``both``.
+        regime: ``usual``, ``return``, ``wait``, ``both`` or ``release`` (with the env's
+            ``release_*`` options).
         return_mode: ``charge`` or ``dock`` (``both`` always docks after a Return).
         seed: seed of an own random generator; None (default) draws from the env's generator,
             so that with ``sequential_decisions=True`` an episode repeats ``run_trial`` with
@@ -53,7 +54,8 @@ class ScriptedPolicy:
             check_choice(name, value, allowed)
         self.controller = int(STRATEGIES[strategy])
         self.use_return = regime in ("return", "both")
-        self.use_wait = regime in ("wait", "both")
+        self.use_wait = regime in ("wait", "both", "release")
+        self.release = regime == "release"
         self.dock = regime == "both" or return_mode == "dock"
         self.seed = seed
         self.params: PlanParams | None = None
@@ -68,7 +70,7 @@ class ScriptedPolicy:
         # The env's planner parameters, with this agent's controller and regime.
         self.params = env.static.sim.params._replace(
             controller=self.controller, use_return=self.use_return, use_wait=self.use_wait,
-            dock=self.dock,
+            dock=self.dock, release=self.release,
         )  # fmt: skip
         self._agent_static = env.static.sim._replace(params=self.params)  # built once
         self.q = np.zeros((n, N_STRATEGIES))

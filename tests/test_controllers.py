@@ -109,3 +109,13 @@ def test_bad_release_options_name_the_parameter():
         ModelConfig(release_gap=0)
     with pytest.raises(ValueError, match="pgs_weight='log' is not valid"):
         ModelConfig(pgs_weight="log")
+
+
+def test_the_release_fleet_scores_through_the_env_as_in_run_trial():
+    pytest.importorskip("torch")
+    from baselines.evaluation import EvalSpec, evaluate
+
+    score = evaluate(EvalSpec("amtds-esc", map="d", regime="release", seed=1, ticks=4000))
+    trial = ccpp_env.run_trial("d", "amtds-esc", "release", 4000, seed=1)
+    np.testing.assert_array_equal(score["D"], trial.D)
+    np.testing.assert_array_equal(score["C"], trial.C)
