@@ -7,7 +7,8 @@
 - ``out/checkpoints/model_<agent-steps>_steps.zip`` every ``checkpoint_every`` agent-steps
   and when interrupted; ``train`` on the same ``out`` resumes from the latest one;
 - ``out/tensorboard/``: SB3's TensorBoard logs (episode reward, losses, fps);
-- ``out/recipe.json``.
+- ``out/recipe.json``;
+- with a ``cost_budget`` (Lagrangian PPO, ``baselines.lagrangian``), ``out/learning_curve.csv``.
 
 ``load_policy(path)`` turns a ``model.zip`` into a ``LearnedPolicy`` that acts for every
 robot of ``parallel_env``.
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import re
 import time
 from pathlib import Path
@@ -24,7 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from baselines.lagrangian import lagrangian_env, multiplier_callback
 from baselines.recipes import RESUMABLE, Recipe, default_recipe
+from ccpp_env.config import ModelConfig
 from ccpp_env.envs.config import ENV_FIELDS
 from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import get_map
@@ -89,6 +93,8 @@ def make_training_env(recipe: Recipe, normalizer: Path | None = None) -> Any:
     from ccpp_env.vector import make_vec_env
 
     venv: Any = VecMonitor(make_vec_env(recipe.num_envs, **recipe.env_kwargs()))
+    if recipe.cost_budget is not None:  # Lagrangian PPO: r - mu x cost_indicator
+        venv = lagrangian_env(venv, recipe.n_agents, recipe.multiplier_init)
     if not recipe.normalize_reward:
         return venv
     if normalizer is not None and normalizer.exists():
@@ -208,9 +214,16 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
         save_vecnormalize=True,
     )
     progress = _progress_callback(recipe.n_agents, get_map(recipe.map).d_req)
+    callbacks = [checkpoints, progress]
+    if recipe.cost_budget is not None:
+        wrapper = venv.venv if recipe.normalize_reward else venv
+        c_ref = ModelConfig(n_agents=recipe.n_agents).c_reference
+        d_req = get_map(recipe.map).d_req or math.inf
+        callbacks.append(multiplier_callback(wrapper, recipe.cost_budget, recipe.multiplier_lr,
+                                             c_ref, d_req, out / "learning_curve.csv"))  # fmt: skip
     try:
         model.learn(
-            max(recipe.total_timesteps - model.num_timesteps, 0), callback=[checkpoints, progress],
+            max(recipe.total_timesteps - model.num_timesteps, 0), callback=callbacks,
             reset_num_timesteps=latest is None, tb_log_name=recipe.algorithm,
         )  # fmt: skip
         _save(model, venv, out, model.num_timesteps, recipe.normalize_reward)  # resumable

@@ -12,7 +12,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ccpp_env.checks import check_choice, check_int
+from ccpp_env.checks import check_choice, check_int, check_number
 from ccpp_env.envs.config import ACTION_MODES, ENV_FIELDS, EnvConfig
 from ccpp_env.maps import MAP_NAMES
 
@@ -84,6 +84,14 @@ class Recipe:
     """Whether the trained policy samples its actions when it acts (``load_policy``'s
     default): sampled strategy choices spread the robots over strategies, sampled moves
     jitter."""
+    cost_budget: float | None = None
+    """With ``reward="constrained"``: train a Lagrangian PPO that keeps the share of ticks
+    with D_t > D_req (``infos[agent]["cost_indicator"]``) at most this budget (0.1: 90 % of
+    the time within D_req); None trains on the reward alone."""
+    multiplier_lr: float = 0.05
+    """Step of the Lagrange multiplier mu per rollout: mu += multiplier_lr (cost - budget)."""
+    multiplier_init: float = 1.0
+    """mu at the start; each robot's reward is r - mu x cost_indicator."""
     checkpoint_every: int = 500_000
     """Agent-steps between checkpoints."""
     seed: int = 0
@@ -120,6 +128,15 @@ class Recipe:
                 "algorithm='ppo' is not valid with action_mode='strategy': most robots may only "
                 "NOOP at most steps, which only maskable_ppo knows; use algorithm='maskable_ppo'"
             )
+        if self.cost_budget is not None:
+            if self.env.reward != "constrained":
+                raise ValueError(
+                    f"cost_budget={self.cost_budget!r} needs env.reward='constrained', not "
+                    f"{self.env.reward!r}"
+                )
+            check_number("cost_budget", self.cost_budget, minimum=0, maximum=1)
+        check_number("multiplier_lr", self.multiplier_lr, minimum=0)
+        check_number("multiplier_init", self.multiplier_init, minimum=0)
         if self.batch_size > self.rollout_size:
             raise ValueError(
                 f"batch_size={self.batch_size} is not valid; it must be at most the rollout "
@@ -210,3 +227,17 @@ def default_recipe(action_mode: str = "move", **changes: Any) -> Recipe:
         base.update(ent_coef=0.01, normalize_reward=True)
     env.update({name: changes.pop(name) for name in ENV_FIELDS if name in changes})
     return Recipe(env=dataclasses.replace(RECIPE_ENV, **env), **{**base, **changes})
+
+
+def constrained_recipe(**changes: Any) -> Recipe:
+    """The constrained learned policy's recipe (Lagrangian MaskablePPO, strategy mode).
+
+    The default strategy recipe, trained on ``reward="constrained"`` from ``warm`` starts with
+    a Lagrange multiplier that keeps the ticks over D_req at 10 % (``cost_budget=0.1``), moved
+    by 0.05 x the violation per rollout from mu = 1 (a step of 0.5 oscillated between resting
+    and working to the end of a run on map d).
+    ``docs/learning.md`` gives its budget, seeds and learning curve.
+    """
+    chosen = {"reward": "constrained", "start": "warm", "cost_budget": 0.1,
+              "multiplier_lr": 0.05, "multiplier_init": 1.0}  # fmt: skip
+    return default_recipe("strategy", **{**chosen, **changes})

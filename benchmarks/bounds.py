@@ -4,9 +4,10 @@ Per paper map: D_req, C_ref and the lower bounds of ``ccpp_env.bounds`` (``docs/
 the visit-rate relaxation, the tighter one with the battery trips, and the protocol's
 yardstick (agents may stand still), each with the most it lets any controller save. Beside
 them the best shipped controller: of every row of ``results/paper_fig3.csv`` (the paper's
-agents, every regime) and ``results/learned.csv`` (the trained models, scored under the same
-protocol) whose mean D stays within D_req, the one with the largest saving, with its met share
-and the share of the possible saving it reaches. Reads only committed files; takes a second.
+agents, every regime, seeds 0-4) and ``results/controllers.csv`` (the release fleets and the
+trained models, seeds 3-7, the same protocol) whose mean D stays within D_req, the one with the
+largest saving, with its met share and the share of the possible saving it reaches. Reads
+only committed files; takes a second.
 """
 
 from __future__ import annotations
@@ -31,14 +32,19 @@ class Args:
 
 
 def controllers() -> list[dict[str, str]]:
-    """Every committed score row, named ``strategy/regime[-dock]`` or by the model."""
+    """Every committed score row, named ``strategy/regime[-dock]`` or as in controllers.csv."""
     rows = []
     with (RESULTS / "paper_fig3.csv").open(encoding="utf-8") as handle:
         for row in csv.DictReader(handle):
             dock = "-dock" if row["return_mode"] == "dock" and row["regime"] == "return" else ""
             rows.append({**row, "policy": f"{row['strategy']}/{row['regime']}{dock}"})
-    with (RESULTS / "learned.csv").open(encoding="utf-8") as handle:
-        rows += [row for row in csv.DictReader(handle) if "ppo" in row["policy"]]
+    with (RESULTS / "controllers.csv").open(encoding="utf-8") as handle:
+        for row in csv.DictReader(handle):
+            if row["controller"].startswith("amtds-esc/"):
+                continue  # the paper's agents: paper_fig3.csv has them
+            d_req = get_map(row["map"]).d_req or float("nan")
+            rows.append({**row, "policy": row["controller"],
+                         "D_mean": str(float(row["D_over_D_req"]) * d_req)})  # fmt: skip
     return rows
 
 
@@ -78,8 +84,8 @@ def main() -> None:
     lines = table()
     Path(args.out).write_text(
         "Energy bounds (`ccpp_env.bounds`, `docs/bounds.md`) and the best shipped controller per "
-        "map, from `paper_fig3.csv` and `learned.csv` (500,000-tick runs, means after 50,000 "
-        "ticks, 5 seeds). Regenerate with `python benchmarks/bounds.py`.\n\n"
+        "map, from `paper_fig3.csv` and `controllers.csv` (500,000-tick runs, means after "
+        "50,000 ticks, 5 seeds). Regenerate with `python benchmarks/bounds.py`.\n\n"
         + "\n".join(lines)
         + "\n",
         encoding="utf-8",

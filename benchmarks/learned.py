@@ -1,6 +1,8 @@
 """Score the trained default recipes beside the paper's agents: ``results/learned.csv``.
 
-The models are ``--models/<mode>_<map>.zip`` (committed: ``benchmarks/results/models``).
+The models are ``--models/<mode>_<map>.zip`` (committed: ``benchmarks/results/models``): PPO
+in move mode and MaskablePPO in strategy mode (the default recipes), and the constrained
+learned policy (``constrained_recipe``: Lagrangian MaskablePPO on ``reward="constrained"``).
 A model that is missing, or every model with ``--retrain``, is trained first:
 ``baselines.learning.train`` runs the mode's default recipe into ``RUNS/<mode>_<map>``
 (resuming what an earlier run left) and copies the model there. Then every policy plays the
@@ -23,7 +25,8 @@ from pathlib import Path
 
 from baselines.commands import write_csv
 from baselines.evaluation import EvalSpec, evaluate_all, summarise
-from baselines.learning import default_recipe, load_policy, train
+from baselines.learning import load_policy, train
+from baselines.recipes import constrained_recipe, default_recipe
 from ccpp_env.cli_args import parse_args
 from ccpp_env.cli_options import parse_seeds
 from ccpp_env.trial import default_warmup
@@ -33,7 +36,12 @@ SCRIPTED = [("r", "usual", "charge"), ("pgs", "usual", "charge"),
             ("amtds-esc", "usual", "charge"), ("amtds-esc", "return", "charge"),
             ("amtds-esc", "return", "dock"), ("amtds-esc", "wait", "charge"),
             ("amtds-esc", "both", "charge")]  # fmt: skip
-LABELS = {"move": "ppo-move", "strategy": "maskable-ppo-strategy"}
+LABELS = {"move": "ppo-move", "strategy": "maskable-ppo-strategy",
+          "constrained": "lagrangian-ppo-strategy"}  # fmt: skip
+#: The recipe of each model: the action modes' defaults, and the constrained learned policy.
+RECIPES = {"move": lambda **c: default_recipe("move", **c),
+           "strategy": lambda **c: default_recipe("strategy", **c),
+           "constrained": constrained_recipe}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -42,8 +50,9 @@ class Args:
 
     maps: str = "b,d"
     """Maps, comma-separated."""
-    modes: str = "move,strategy"
-    """Action modes to train, comma-separated."""
+    modes: str = "move,strategy,constrained"
+    """Models to score (and train where missing): ``move``, ``strategy`` (the default recipes)
+    and ``constrained`` (``constrained_recipe``: Lagrangian MaskablePPO), comma-separated."""
     seeds: str = "3-7"
     """Seeds of every scored episode (FIRST-LAST or a,b,c); the recipes were chosen on 0-2."""
     ticks: int = 500_000
@@ -80,9 +89,7 @@ def main() -> None:
             if models[mode, map_name].is_file() and not args.retrain:
                 continue
             start = time.perf_counter()
-            trained = train(
-                default_recipe(mode, map=map_name), Path(args.runs) / f"{mode}_{map_name}"
-            )
+            trained = train(RECIPES[mode](map=map_name), Path(args.runs) / f"{mode}_{map_name}")
             models[mode, map_name].parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(trained, models[mode, map_name])
             print(f"trained {mode} on map {map_name} ({time.perf_counter() - start:.0f} s)")

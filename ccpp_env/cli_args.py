@@ -84,7 +84,7 @@ def add_dataclass_arguments(
             dest=field.name,
             type=convert,
             default=argparse.SUPPRESS if unset else default,
-            help=f"{docs.get(field.name, '')} (default: {default})",
+            help=f"{docs.get(field.name, '')} (default: {default})".replace("%", "%%"),
         )
 
 

@@ -49,6 +49,7 @@ def test_default_recipes_use_ppo_for_moves_and_maskable_ppo_for_strategies():
         ({"map": "z"}, "map='z' is not valid"),
         ({"action_mode": "strategy", "algorithm": "ppo"}, "algorithm='ppo' is not valid"),
         ({"batch_size": 10**6}, "batch_size=1000000 is not valid"),
+        ({"cost_budget": 0.1}, "cost_budget=0.1 needs env.reward='constrained'"),
     ],
 )
 def test_bad_recipes_name_the_parameter(changes, message):
@@ -273,6 +274,51 @@ def test_a_recipe_may_train_from_a_warm_start_and_old_recipes_keep_their_start()
                                "initial_battery": "full"})  # fmt: skip
     assert legacy.env.start == "paper"
     assert default_recipe("move").env.start == "staggered"
+
+
+def test_lagrangian_training_moves_the_multiplier_by_the_measured_violation(tmp_path):
+    from baselines.recipes import constrained_recipe
+
+    # 4 robots cannot keep map d within the 20-robot D_req: the cost stays over its budget,
+    # so mu climbs by multiplier_lr x (cost - budget) after every rollout
+    recipe = constrained_recipe(map="d", n_agents=4, total_timesteps=2048, n_steps=32,
+                                batch_size=256, num_envs=2, warm_ticks=1000)  # fmt: skip
+    model = load_policy(train(recipe, tmp_path)).model
+    rows = (tmp_path / "learning_curve.csv").read_text().splitlines()
+    assert rows[0] == "agent_steps,C,saving,D_over_D_req,met_share,cost,multiplier"
+    values = [[float(x) for x in row.split(",")] for row in rows[1:]]
+    mu = 1.0  # multiplier_init
+    for _, c, saving, _, met, cost, multiplier in values:
+        mu = max(0.0, mu + 0.05 * (cost - 0.1))  # multiplier_lr x (cost - budget)
+        assert multiplier == pytest.approx(mu, abs=1e-4)
+        assert saving == pytest.approx(1 - c / 3.0, abs=1e-4) and 0 <= met <= 1
+    assert model.ccpp_multiplier == pytest.approx(mu, abs=1e-4)  # saved: a resume goes on
+
+
+def test_ccpp_train_lists_the_lagrangian_options(capsys):
+    assert ccpp(["train", "--help"]) == 0  # help texts with "%" format
+    assert "--cost-budget" in capsys.readouterr().out
+
+
+def test_the_lagrangian_reward_is_the_constrained_reward_minus_mu_times_the_cost():
+    from baselines.lagrangian import lagrangian_env
+    from ccpp_env.vector import make_vec_env
+
+    kwargs = dict(map_name="d", n_agents=3, reward="constrained", d_req=0.5, max_cycles=80)
+    plain = make_vec_env(1, **kwargs)
+    shaped = lagrangian_env(make_vec_env(1, **kwargs), n_agents=3, multiplier=0.7)
+    plain.seed(4)
+    shaped.seed(4)
+    plain.reset()
+    shaped.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        actions = rng.integers(0, 5, size=3)
+        _, r0, _, infos = plain.step(actions)
+        _, r1, _, _ = shaped.step(actions)
+        costs = np.array([info["cost_indicator"] for info in infos])
+        np.testing.assert_allclose(r1, r0 - 0.7 * costs, atol=1e-6)
+    assert shaped.ticks == 60 and shaped.cost_ticks > 0  # the floor went over D_req = 0.5
 
 
 def test_a_store_from_before_the_met_share_is_upgraded_in_place(tmp_path):

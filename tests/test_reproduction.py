@@ -66,6 +66,7 @@ def test_the_learned_table_sets_ppo_beside_the_paper_agents_on_maps_b_and_d():
     rows = read_learned()
     regimes = ("usual", "return", "return-dock", "wait", "both")  # every regime of AMTDS/ESC
     policies = {"r/usual", "pgs/usual", "ppo-move", "maskable-ppo-strategy",
+                "lagrangian-ppo-strategy",
                 *(f"amtds-esc/{regime}" for regime in regimes)}  # fmt: skip
     assert {(r["policy"], r["map"]) for r in rows} == {(p, m) for p in policies for m in "bd"}
     for map_name in "bd":
