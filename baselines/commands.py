@@ -34,6 +34,13 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         help="start afresh even if DIR holds checkpoints of this recipe",
     )  # fmt: skip
     parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1)")
+    parser.add_argument("--seeds", type=parse_seeds, default=None, metavar="SEEDS",
+                        help="train once per seed (e.g. 0-4) into DIR/seed_<s>, through the "
+                        "sweeps' runner (overrides --seed)")  # fmt: skip
+    parser.add_argument("--workers", type=int, default=2,
+                        help="with --seeds: runs side by side (default: 2)")  # fmt: skip
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="with --seeds: worker processes here, or Ray tasks")  # fmt: skip
     add_dataclass_arguments(parser, Recipe, unset=True, skip=("env",))
     add_dataclass_arguments(
         parser, EnvConfig, unset=True, only=RECIPE_ENV_FIELDS,
@@ -46,10 +53,18 @@ def train_from_args(args: argparse.Namespace) -> Path:
     from baselines.learning import train
     from baselines.recipes import Recipe, default_recipe
 
-    own = {"out", "no_resume", "verbose", "handler", "command"}
+    own = {"out", "no_resume", "verbose", "handler", "command", "seeds", "workers", "backend"}
     changes = {k: v for k, v in vars(args).items() if k not in own}
     mode = changes.pop("action_mode", "move")
     recipe: Recipe = default_recipe(mode, **changes)
+    seeds = getattr(args, "seeds", None)
+    if seeds:
+        from baselines.learning import train_seeds
+
+        print(f"training {recipe.algorithm} ({recipe.action_mode} mode) on map {recipe.map}, "
+              f"seeds {seeds}, into {args.out}/seed_<s>", flush=True)  # fmt: skip
+        paths = train_seeds(recipe, args.out, seeds, workers=args.workers, backend=args.backend)
+        return Path(args.out) / f"seed_{min(paths)}" / "model.zip"
     print(f"training {recipe.algorithm} ({recipe.action_mode} mode) on map {recipe.map} for "
           f"{recipe.total_timesteps} agent-steps into {args.out}", flush=True)  # fmt: skip
     path = train(recipe, args.out, resume=not args.no_resume, verbose=args.verbose)

@@ -135,6 +135,7 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
 
     from baselines.learning import load_policy
 
+    torch.set_num_threads(1)  # one batch of robots per step: threads cost more than they give
     torch.manual_seed(spec.seed)  # the draws of a sampling policy
     policy = load_policy(spec.policy, deterministic=spec.deterministic)
     length = episode_length(policy.recipe.action_mode, spec.ticks)
@@ -178,30 +179,38 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
 
 
 def evaluate_all(
-    specs: list[EvalSpec], store_path: str | Path | None = None, progress: bool = False
+    specs: list[EvalSpec],
+    store_path: str | Path | None = None,
+    progress: bool = False,
+    *,
+    workers: int = 1,
+    backend: str = "local",
 ) -> list[dict[str, Any]]:
     """Score every spec; with a store, skip those already in it and store each one at once.
 
-    An interrupted call loses no finished score: each is committed as it completes.
+    ``workers`` and ``backend`` run the scores through the sweeps' executor
+    (``ccpp_env.sweep.runner.run_tasks``: processes here, or Ray). An interrupted call loses
+    no finished score: each is committed as it completes.
     """
     from baselines.scores import ScoreStore
+    from ccpp_env.sweep.runner import run_tasks
 
     store = ScoreStore(store_path) if store_path is not None else None
     scores = []
+
+    def keep(spec: EvalSpec, score: dict[str, Any]) -> None:
+        scores.append(score)
+        if store:
+            store.add_evaluation(score)
+        if progress:
+            print(f"  {spec.name:<22} map {spec.map} seed {spec.seed}: D {score['D_mean']:.1f}"
+                  f" C {score['C_mean']:.2f} reward/tick {score['reward_per_tick']:.3f}"
+                  f" ({score['seconds']:.1f} s)", flush=True)  # fmt: skip
+
     try:
         done = store.evaluation_keys() if store else set()
-        for spec in specs:
-            if spec.key in done:
-                continue
-            score = evaluate(spec)
-            scores.append(score)
-            if store:
-                store.add_evaluation(score)
-            if progress:
-                print(f"  {spec.name:<22} map {spec.map} seed {spec.seed}: D {score['D_mean']:.1f}"
-                      f" C {score['C_mean']:.2f} reward/tick {score['reward_per_tick']:.3f}"
-                      f" ({score['seconds']:.1f} s)", flush=True)  # fmt: skip
-            done.add(spec.key)
+        todo = list({spec.key: spec for spec in specs if spec.key not in done}.values())
+        run_tasks(evaluate, todo, keep, workers=workers, backend=backend)
         if store:
             keys = {spec.key for spec in specs}
             return [row for row in store.evaluations() if row["key"] in keys]

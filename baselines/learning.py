@@ -237,6 +237,47 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     return path
 
 
+def _train_job(job: tuple[dict[str, Any], str]) -> str:
+    """One run of ``train_seeds``, in a worker: (the recipe as a dict, its folder)."""
+    import torch
+
+    torch.set_num_threads(1)  # one robot batch per step: threads cost more than they give
+    recipe, out = job
+    return str(train(Recipe.from_dict(recipe), out))
+
+
+def train_seeds(
+    recipe: Recipe,
+    out: str | Path,
+    seeds: list[int],
+    *,
+    workers: int = 2,
+    backend: str = "local",
+    address: str | None = None,
+) -> dict[int, Path]:
+    """Train ``recipe`` once per seed, into ``out/seed_<s>``, through the sweeps' executor.
+
+    Each run is ``train`` (resumable: a rerun resumes or returns what is finished); runs go
+    to ``workers`` processes or to Ray tasks (``ccpp_env.sweep.runner.run_tasks``). Scores
+    over training seeds then come from ``baselines.evaluation`` on the returned models.
+
+    Returns:
+        seed -> the path of its ``model.zip``.
+    """
+    from ccpp_env.sweep.runner import run_tasks
+
+    jobs = [(dataclasses.replace(recipe, seed=s).as_dict(), str(Path(out) / f"seed_{s}"))
+            for s in seeds]  # fmt: skip
+    paths: dict[int, Path] = {}
+
+    def keep(job: tuple[dict[str, Any], str], path: str) -> None:
+        paths[int(job[0]["seed"])] = Path(path)
+        print(f"trained seed {job[0]['seed']}: {path}", flush=True)
+
+    run_tasks(_train_job, jobs, keep, workers=workers, backend=backend, address=address)
+    return dict(sorted(paths.items()))
+
+
 class LearnedPolicy:
     """A trained model acting for every robot of ``parallel_env`` (shared parameters).
 

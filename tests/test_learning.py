@@ -321,6 +321,33 @@ def test_the_lagrangian_reward_is_the_constrained_reward_minus_mu_times_the_cost
     assert shaped.ticks == 60 and shaped.cost_ticks > 0  # the floor went over D_req = 0.5
 
 
+def test_seeds_train_side_by_side_through_the_sweeps_runner_and_resume(tmp_path, capsys):
+    from baselines.learning import train_seeds
+
+    recipe = default_recipe("strategy", **TINY)
+    paths = train_seeds(recipe, tmp_path, [3, 4], workers=2)
+    assert sorted(paths) == [3, 4]
+    for seed, path in paths.items():
+        assert path == tmp_path / f"seed_{seed}" / "model.zip"
+        assert load_policy(path).recipe.seed == seed
+    first = {s: p.read_bytes() for s, p in paths.items()}
+    assert train_seeds(recipe, tmp_path, [3, 4], workers=1) == paths  # finished: returns
+    assert {s: p.read_bytes() for s, p in paths.items()} == first
+    assert ccpp(["train", "--action-mode", "strategy", "--map", "d", "--n-agents", "3",
+                 "--num-envs", "2", "--episode-ticks", "40", "--n-steps", "16",
+                 "--batch-size", "48", "--hidden", "16", "--layers", "1",
+                 "--total-timesteps", "96", "--seeds", "5", "--workers", "1",
+                 "--out", str(tmp_path / "cli")]) == 0  # fmt: skip
+    assert (tmp_path / "cli" / "seed_5" / "model.zip").is_file()
+
+
+def test_scores_in_worker_processes_are_the_scores_played_here(tmp_path):
+    specs = [EvalSpec("pgs", map="d", seed=s, ticks=600, n_agents=3) for s in (0, 1, 2)]
+    here = evaluate_all(specs)
+    there = evaluate_all(specs, tmp_path / "s.sqlite", workers=2)
+    assert sorted(s["D_mean"] for s in here) == sorted(s["D_mean"] for s in there)
+
+
 def test_a_store_from_before_the_met_share_is_upgraded_in_place(tmp_path):
     import sqlite3
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import multiprocessing
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import ccpp_env
 from ccpp_env.checks import check_choice, check_int
@@ -16,6 +16,8 @@ from ccpp_env.sweep.store import ResultStore
 from ccpp_env.trial import TrialResult
 
 BACKENDS = ("local", "ray")
+T = TypeVar("T")
+R = TypeVar("R")
 
 
 @dataclass(frozen=True)
@@ -64,40 +66,66 @@ def run_sweep(
         todo = [spec for spec in unique if spec.key not in done]
         bar = _progress(len(todo)) if progress else None
         try:
-            if backend == "ray":
-                _run_on_ray(todo, store, workers, bar, address)
-            elif workers == 1:
-                for spec in todo:
-                    store.add(spec, run_spec(spec))
-                    if bar is not None:
-                        bar.update()
-            else:
-                _run_in_processes(todo, store, workers, bar)
+            run_tasks(run_spec, todo, store.add, workers=workers, backend=backend, bar=bar,
+                      address=address)  # fmt: skip
         finally:
             if bar is not None:
                 bar.close()
     return SweepSummary(len(unique), len(unique) - len(todo), len(todo))
 
 
-def _run_in_processes(todo: list[TrialSpec], store: ResultStore, workers: int, bar: Any) -> None:
+def run_tasks(
+    function: Callable[[T], R],
+    items: Sequence[T],
+    on_result: Callable[[T, R], Any],
+    *,
+    workers: int = 2,
+    backend: str = "local",
+    bar: Any = None,
+    address: str | None = None,
+) -> None:
+    """``function(item)`` for every item in workers; ``on_result(item, result)`` here, as each ends.
+
+    The executor of the sweeps, for any picklable top-level ``function``: ``local`` runs
+    ``workers`` processes (1: this process), ``ray`` runs tasks on the cluster at ``address``
+    (None: a local one with ``workers`` CPUs), retrying a task whose worker was lost. A
+    caller that stores each result in ``on_result`` loses nothing finished when interrupted.
+    """
+    check_choice("backend", backend, BACKENDS)
+    check_int("workers", workers)
+    if backend == "ray":
+        _run_on_ray(function, items, on_result, workers, bar, address)
+    elif workers == 1:
+        for item in items:
+            on_result(item, function(item))
+            if bar is not None:
+                bar.update()
+    else:
+        _run_in_processes(function, items, on_result, workers, bar)
+
+
+def _run_in_processes(
+    function: Callable[[T], R], items: Sequence[T], on_result: Callable[[T, R], Any],
+    workers: int, bar: Any,
+) -> None:  # fmt: skip
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        pending: dict[Future[TrialResult], TrialSpec] = {}
-        queue = iter(todo)
+        pending: dict[Future[R], T] = {}
+        queue = iter(items)
         try:
-            for spec in queue:  # keep twice as many trials queued as there are workers
-                pending[pool.submit(run_spec, spec)] = spec
+            for item in queue:  # keep twice as many tasks queued as there are workers
+                pending[pool.submit(function, item)] = item
                 if len(pending) >= 2 * workers:
                     break
             while pending:
                 finished, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in finished:
-                    store.add(pending.pop(future), future.result())
+                    on_result(pending.pop(future), future.result())
                     if bar is not None:
                         bar.update()
-                    spec_next = next(queue, None)
-                    if spec_next is not None:
-                        pending[pool.submit(run_spec, spec_next)] = spec_next
+                    item_next = next(queue, None)
+                    if item_next is not None:
+                        pending[pool.submit(function, item_next)] = item_next
         except BaseException:
             for future in pending:
                 future.cancel()
@@ -105,8 +133,9 @@ def _run_in_processes(todo: list[TrialSpec], store: ResultStore, workers: int, b
 
 
 def _run_on_ray(
-    todo: list[TrialSpec], store: ResultStore, workers: int, bar: Any, address: str | None
-) -> None:
+    function: Callable[[T], R], items: Sequence[T], on_result: Callable[[T, R], Any],
+    workers: int, bar: Any, address: str | None,
+) -> None:  # fmt: skip
     import ray
 
     started_here = not ray.is_initialized()
@@ -116,23 +145,23 @@ def _run_on_ray(
         else:
             ray.init(address=address, include_dashboard=False, log_to_driver=False)
     try:
-        task = ray.remote(max_retries=3)(run_spec)  # a lost worker's trial runs again
+        task = ray.remote(max_retries=3)(function)  # a lost worker's task runs again
         slots = 2 * max(workers, int(ray.cluster_resources().get("CPU", workers)))
-        queue = iter(todo)
+        queue = iter(items)
         pending = {}
-        for spec in queue:
-            pending[task.remote(spec)] = spec
+        for item in queue:
+            pending[task.remote(item)] = item
             if len(pending) >= slots:
                 break
         while pending:
             finished, _ = ray.wait(list(pending), num_returns=1)
             for ref in finished:
-                store.add(pending.pop(ref), ray.get(ref))
+                on_result(pending.pop(ref), ray.get(ref))
                 if bar is not None:
                     bar.update()
-                spec_next = next(queue, None)
-                if spec_next is not None:
-                    pending[task.remote(spec_next)] = spec_next
+                item_next = next(queue, None)
+                if item_next is not None:
+                    pending[task.remote(item_next)] = item_next
     finally:
         if started_here:
             ray.shutdown()
