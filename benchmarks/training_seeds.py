@@ -1,4 +1,4 @@
-"""The constrained learned policy over training seeds: ``results/training_seeds.csv``.
+"""The constrained learned policy over training seeds: ``results/training_seeds_<map>.csv``.
 
 ``constrained_recipe`` is trained once per training seed (``--train-seeds``, default 0-2)
 into ``RUNS/seed_<s>`` through the sweeps' runner (``baselines.learning.train_seeds``;
@@ -48,8 +48,8 @@ class Args:
     """Folder of the training runs (``<runs>_<map>/seed_<s>``)."""
     store: str = str(RESULTS / "training_seeds.sqlite")
     """SQLite store of the scores (not committed)."""
-    out: str = str(RESULTS / "training_seeds.csv")
-    """The table."""
+    out: str | None = None
+    """The table (default: ``results/training_seeds_<map>.csv``)."""
 
 
 def main() -> None:
@@ -84,7 +84,8 @@ def main() -> None:
         values = np.array([row[column] for row in rows], dtype=float)
         summary[column] = float(values.mean())
         summary[column + "_se"] = float(values.std(ddof=1) / math.sqrt(len(values)))
-    write_csv([*rows, summary], Path(args.out))
+    out = Path(args.out) if args.out else RESULTS / f"training_seeds_{args.map}.csv"
+    write_csv([*rows, summary], out)
     for row in [*rows, summary]:
         print(row)
 
