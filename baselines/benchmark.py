@@ -11,14 +11,13 @@ the defaults below.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import ccpp_env
 from ccpp_env.cli_args import parse_args
-from ccpp_env.trial import default_warmup
+from ccpp_env.trial import default_warmup, mean_se
 
 
 @dataclass(frozen=True)
@@ -42,15 +41,6 @@ class Args:
     """Number of agents."""
     return_mode: str = "charge"
     """What follows a Return: charge (as printed) or dock."""
-
-
-def _mean_se(values: list[float]) -> tuple[float, float]:
-    """Mean and standard error over seeds (NaN with one seed)."""
-    mean = sum(values) / len(values)
-    if len(values) < 2:
-        return mean, math.nan
-    variance = sum((v - mean) ** 2 for v in values) / (len(values) - 1)
-    return mean, math.sqrt(variance / len(values))
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -83,8 +73,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                 )  # fmt: skip
                 for seed in range(args.seeds)
             ]
-            d, d_se = _mean_se([r.D_mean for r in results])
-            c, c_se = _mean_se([r.C_mean for r in results])
+            d, d_se = mean_se([r.D_mean for r in results])
+            c, c_se = mean_se([r.C_mean for r in results])
             met = sum(r.met_share or 0.0 for r in results) / len(results)
             saving = sum(r.saving for r in results) / len(results)
             d_req = results[0].d_req or float("nan")

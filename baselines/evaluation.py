@@ -11,7 +11,6 @@ experiment's. Scores go to the sweeps' SQLite store (table ``evaluations``).
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import time
@@ -23,12 +22,12 @@ import numpy as np
 
 import ccpp_env
 from baselines.recipes import episode_length
-from ccpp_env.bounds import EnergyBound, protocol_bound
+from ccpp_env.bounds import scored_bound
 from ccpp_env.checks import check_choice, check_int
 from ccpp_env.config import BNPS_UPDATES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import REWARDS, STARTS
 from ccpp_env.maps import MAP_NAMES
-from ccpp_env.trial import last_fifth, measured_windows
+from ccpp_env.trial import last_fifth, mean_se, measured_windows
 
 
 @dataclass(frozen=True)
@@ -258,13 +257,12 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
             row[column], row[name + "_se"] = mean, se
             if name == "C":
                 row["c_reference"] = c_reference
-        bound = _bound(map_name, group[0]["d_req"], group[0]["n_agents"])
+        bound = scored_bound(map_name, group[0]["d_req"], group[0]["n_agents"])
         row["c_min"] = bound.c_min if bound else None
-        row["bound_fraction"] = row["bound_fraction_se"] = None
-        meets = bound is not None and row["D_mean"] <= bound.d_req  # where the bound holds
-        if bound is not None and meets and row["saving"] is not None:
-            row["bound_fraction"] = bound.fraction_reached(row["saving"])
-            row["bound_fraction_se"] = row["saving_se"] / bound.max_saving
+        reached = None
+        if bound is not None and row["saving"] is not None:
+            reached = bound.reached_within(row["saving"], row["saving_se"], row["D_mean"])
+        row["bound_fraction"], row["bound_fraction_se"] = reached or (None, None)
         row["D_tail"] = float(
             np.mean([s["D"][t].mean() for s, t in zip(group, tails, strict=True)])
         )
@@ -278,16 +276,6 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-@functools.cache
-def _bound(map_name: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
-    """The protocol's bound for a map's scores (None without a D_req)."""
-    return protocol_bound(map_name, d_req, n_agents) if d_req else None
-
-
 def _mean_se(values: list[float]) -> tuple[float | None, float | None]:
-    """The mean of ``values`` and its standard error (NaN for one value; None for none)."""
-    if not values:
-        return None, None
-    array = np.asarray(values, dtype=float)
-    se = float(array.std(ddof=1) / np.sqrt(array.size)) if array.size > 1 else float("nan")
-    return float(array.mean()), se
+    """``mean_se`` of ``values``, (None, None) for none (no D_req, or no C_ref stored)."""
+    return mean_se(values) if values else (None, None)

@@ -25,7 +25,7 @@ from baselines.recipes import constrained_recipe
 from ccpp_env.cli_args import parse_args
 from ccpp_env.cli_options import parse_seeds
 from ccpp_env.maps import get_map
-from ccpp_env.trial import default_warmup
+from ccpp_env.trial import default_warmup, mean_se
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -81,9 +81,7 @@ def main() -> None:
     summary: dict[str, object] = {"map": args.map, "training_seed": "mean",
                                   "scoring_seeds": args.seeds}  # fmt: skip
     for column in columns:
-        values = np.array([row[column] for row in rows], dtype=float)
-        summary[column] = float(values.mean())
-        summary[column + "_se"] = float(values.std(ddof=1) / math.sqrt(len(values)))
+        summary[column], summary[column + "_se"] = mean_se([row[column] for row in rows])
     out = Path(args.out) if args.out else RESULTS / f"training_seeds_{args.map}.csv"
     write_csv([*rows, summary], out)
     for row in [*rows, summary]:

@@ -25,6 +25,7 @@ strategy, the regime or the number of decisions.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 from collections.abc import Mapping
@@ -84,6 +85,17 @@ class EnergyBound:
     def fraction_reached(self, saving: float) -> float:
         """How much of the possible saving ``saving`` (1 - C / C_ref) reaches."""
         return saving / self.max_saving
+
+    def reached_within(
+        self, saving: float, saving_se: float, d_mean: float
+    ) -> tuple[float, float] | None:
+        """(``fraction_reached``, its standard error) of a score with mean D ``d_mean``.
+
+        None where ``d_mean`` exceeds D_req: the bound holds only within the requirement.
+        """
+        if d_mean > self.d_req:
+            return None
+        return self.fraction_reached(saving), saving_se / self.max_saving
 
     def __repr__(self) -> str:
         return (
@@ -163,6 +175,12 @@ def protocol_bound(
     saving over this bound's ``max_saving``.
     """
     return energy_lower_bound(map_name, d_req, n_agents, standing=True)
+
+
+@functools.cache
+def scored_bound(map_name: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
+    """``protocol_bound`` of a paper map scored under ``d_req`` (cached; None without one)."""
+    return protocol_bound(map_name, d_req, n_agents) if d_req else None
 
 
 def ring_of(grid: GridMap) -> npt.NDArray[np.int64]:

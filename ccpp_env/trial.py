@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -34,6 +34,13 @@ def measured_windows(warmup: int, window: int) -> slice:
 def last_fifth(n_windows: int) -> slice:
     """The last fifth of ``n_windows`` windows (at least one)."""
     return slice(n_windows - max(1, n_windows // 5), None)
+
+
+def mean_se(values: Sequence[float]) -> tuple[float, float]:
+    """The mean over seeds and its standard error (NaN with one value)."""
+    array = np.asarray(values, dtype=float)
+    se = float(array.std(ddof=1) / math.sqrt(array.size)) if array.size > 1 else math.nan
+    return float(array.mean()), se
 
 
 def default_warmup(ticks: int) -> int:

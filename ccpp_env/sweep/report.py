@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import functools
 import json
 import math
 from collections import defaultdict
@@ -13,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.bounds import EnergyBound, protocol_bound
+from ccpp_env.bounds import scored_bound
 from ccpp_env.config import ModelConfig
 from ccpp_env.sweep.store import ResultStore
-from ccpp_env.trial import default_warmup, last_fifth, measured_windows
+from ccpp_env.trial import default_warmup, last_fifth, mean_se, measured_windows
 
 #: Panels of a figure, in the paper's order plus the two readings of Return and ``both``.
 PANELS = (("usual", "charge"), ("return", "charge"), ("return", "dock"), ("wait", "charge"),
@@ -25,12 +24,6 @@ CSV_COLUMNS = ("map", "strategy", "regime", "return_mode", "seeds", "ticks", "wa
                "D_mean", "D_se", "met_share", "met_se", "C_mean", "C_se", "c_reference",
                "saving", "saving_se", "c_min", "bound_fraction", "bound_fraction_se", "D_tail",
                "C_tail")  # fmt: skip
-
-
-def _mean_se(values: list[float]) -> tuple[float, float]:
-    mean = float(np.mean(values))
-    se = float(np.std(values, ddof=1) / math.sqrt(len(values))) if len(values) > 1 else math.nan
-    return mean, se
 
 
 def measures(row: dict[str, Any], warmup: int) -> dict[str, float]:
@@ -72,12 +65,13 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     for (m, strategy, regime, mode, agents, ticks, options), members in sorted(groups.items()):
         warmup = default_warmup(ticks)
         values = [measures(r, warmup) for r in members]
-        d_mean, d_se = _mean_se([v["D"] for v in values])
-        met, met_se = _mean_se([v["met"] for v in values])
-        c_mean, c_se = _mean_se([v["C"] for v in values])
-        saving, saving_se = _mean_se([v["saving"] for v in values])
-        bound = _bound(m, members[0]["d_req"], agents)
-        holds = bound is not None and d_mean <= bound.d_req  # the bound holds only within D_req
+        d_mean, d_se = mean_se([v["D"] for v in values])
+        met, met_se = mean_se([v["met"] for v in values])
+        c_mean, c_se = mean_se([v["C"] for v in values])
+        saving, saving_se = mean_se([v["saving"] for v in values])
+        bound = scored_bound(m, members[0]["d_req"], agents)
+        reached = bound.reached_within(saving, saving_se, d_mean) if bound else None
+        fraction, fraction_se = reached or (math.nan, math.nan)
         table.append(
             dict(
                 map=m, strategy=strategy, regime=regime, return_mode=mode, n_agents=agents,
@@ -85,20 +79,13 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
                 met_share=met, met_se=met_se, C_mean=c_mean, C_se=c_se,
                 c_reference=values[0]["c_reference"], saving=saving, saving_se=saving_se,
                 c_min=bound.c_min if bound else math.nan,
-                bound_fraction=bound.fraction_reached(saving) if bound and holds else math.nan,
-                bound_fraction_se=saving_se / bound.max_saving if bound and holds else math.nan,
+                bound_fraction=fraction, bound_fraction_se=fraction_se,
                 D_tail=float(np.mean([v["D_tail"] for v in values])),
                 C_tail=float(np.mean([v["C_tail"] for v in values])),
                 d_req=members[0]["d_req"], options=options,
             )
         )  # fmt: skip
     return table
-
-
-@functools.cache
-def _bound(map_name: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
-    """The scoring protocol's energy bound (``protocol_bound``) of a map; None without D_req."""
-    return protocol_bound(map_name, d_req, n_agents) if d_req else None
 
 
 def _options(row: dict[str, Any]) -> str:
