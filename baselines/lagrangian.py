@@ -31,7 +31,6 @@ def lagrangian_env(venv: Any, n_agents: int, multiplier: float) -> Any:
 
         def __init__(self) -> None:
             super().__init__(venv)
-            self.n_agents = n_agents
             self.multiplier = multiplier
             self.cost_ticks = 0.0
             self.ticks = 0.0
@@ -51,14 +50,23 @@ def lagrangian_env(venv: Any, n_agents: int, multiplier: float) -> Any:
 
 
 def multiplier_callback(
-    wrapper: Any, budget: float, step: float, c_reference: float, d_req: float, curve: Path
+    wrapper: Any,
+    progress: Any,
+    budget: float,
+    step: float,
+    c_reference: float,
+    d_req: float,
+    curve: Path,
 ) -> Any:
-    """The dual ascent of mu after every rollout, logged and written to ``curve``."""
+    """The dual ascent of mu after every rollout, logged and written to ``curve``.
+
+    ``progress`` is the training's progress callback, called before this one: its
+    ``rollout_windows`` are the rollout's closed (D, C) windows.
+    """
     from stable_baselines3.common.callbacks import BaseCallback
 
     class Multiplier(BaseCallback):
         def _on_training_start(self) -> None:
-            self.windows: list[tuple[float, float]] = []
             wrapper.multiplier = getattr(self.model, "ccpp_multiplier", wrapper.multiplier)
             if not curve.exists():
                 with curve.open("w", newline="") as handle:
@@ -68,8 +76,6 @@ def multiplier_callback(
             wrapper.cost_ticks = wrapper.ticks = 0.0
 
         def _on_step(self) -> bool:
-            for info in self.locals.get("infos", [])[:: wrapper.n_agents]:
-                self.windows.extend(info.get("windows", ()))
             return True
 
         def _on_rollout_end(self) -> None:
@@ -78,14 +84,13 @@ def multiplier_callback(
             self.model.ccpp_multiplier = wrapper.multiplier  # type: ignore[attr-defined]
             self.logger.record("ccpp/cost", cost)
             self.logger.record("ccpp/lagrange_multiplier", wrapper.multiplier)
-            if not self.windows:
+            if not progress.rollout_windows:
                 return
-            d, c = np.array(self.windows).T
+            d, c = np.array(progress.rollout_windows).T
             met = float(np.mean(d <= d_req))
             row = (self.model.num_timesteps, c.mean(), 1 - c.mean() / c_reference,
                    d.mean() / d_req, met, cost, wrapper.multiplier)  # fmt: skip
             with curve.open("a", newline="") as handle:
                 csv.writer(handle).writerow([round(float(v), 5) for v in row])
-            self.windows.clear()
 
     return Multiplier()

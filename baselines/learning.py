@@ -126,10 +126,12 @@ def _progress_callback(n_agents: int, d_req: float | None) -> Any:
         ``ccpp_training_seconds`` (saved with it) grows at every rollout's end. Each
         rollout's closed 100-tick windows give ``ccpp/D``, ``ccpp/C`` and
         ``ccpp/D_over_D_req`` in the logs (TensorBoard): the fleet's dirt and energy as
-        training goes, beside SB3's reward curves.
+        training goes, beside SB3's reward curves. ``rollout_windows`` keeps the (D, C) of
+        the rollout that just ended, for the callbacks after this one.
         """
 
         steps = 0
+        rollout_windows: list[tuple[float, float]] = []
 
         def _on_training_start(self) -> None:
             self.base = getattr(self.model, "ccpp_training_seconds", 0.0)
@@ -142,13 +144,13 @@ def _progress_callback(n_agents: int, d_req: float | None) -> Any:
         def _on_rollout_end(self) -> None:
             seconds = self.base + time.perf_counter() - self.start
             self.model.ccpp_training_seconds = seconds  # type: ignore[attr-defined]
-            if self.windows:
-                d, c = np.mean(self.windows, axis=0)
+            self.rollout_windows, self.windows = self.windows, []
+            if self.rollout_windows:
+                d, c = np.mean(self.rollout_windows, axis=0)
                 self.logger.record("ccpp/D", float(d))
                 self.logger.record("ccpp/C", float(c))
                 if d_req:
                     self.logger.record("ccpp/D_over_D_req", float(d) / d_req)
-                self.windows.clear()
 
         def _on_step(self) -> bool:
             for info in self.locals.get("infos", [])[::n_agents]:  # robot 0 of each copy
@@ -219,8 +221,9 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
         wrapper = venv.venv if recipe.normalize_reward else venv
         c_ref = ModelConfig(n_agents=recipe.n_agents).c_reference
         d_req = get_map(recipe.map).d_req or math.inf
-        callbacks.append(multiplier_callback(wrapper, recipe.cost_budget, recipe.multiplier_lr,
-                                             c_ref, d_req, out / "learning_curve.csv"))  # fmt: skip
+        callbacks.append(multiplier_callback(wrapper, progress, recipe.cost_budget,
+                                             recipe.multiplier_lr, c_ref, d_req,
+                                             out / "learning_curve.csv"))  # fmt: skip
     try:
         model.learn(
             max(recipe.total_timesteps - model.num_timesteps, 0), callback=callbacks,
