@@ -22,7 +22,7 @@ from ccpp_env.cli_args import parse_args
 from ccpp_env.cli_options import parse_seeds
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.sweep import ResultStore, TrialSpec, run_sweep
-from ccpp_env.sweep.report import summarize
+from ccpp_env.sweep.report import options_text, summarize
 
 RESULTS = Path(__file__).resolve().parent / "results"
 #: release_margin per map, chosen on seeds 10-11 (docs/controllers.md gives the tuning runs).
@@ -75,8 +75,7 @@ def main() -> None:
     labels: dict[tuple[str, str, str, str], str] = {}
     for map_name in MAP_NAMES:
         for label, (regime, options) in controllers(map_name).items():
-            options_key = ", ".join(f"{k}={v}" for k, v in sorted(options.items())
-                                    if k != "return_mode")  # fmt: skip
+            options_key = options_text(options)
             mode = options.get("return_mode", "charge") if regime == "return" else None
             labels[map_name, regime, mode or "", options_key] = label
             for seed in parse_seeds(args.seeds):

@@ -90,7 +90,11 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def _options(row: dict[str, Any]) -> str:
     """The trial's model options other than ``return_mode``, as ``name=value`` text."""
-    options = json.loads(row["config"])["options"]
+    return options_text(json.loads(row["config"])["options"])
+
+
+def options_text(options: dict[str, Any]) -> str:
+    """Model options other than ``return_mode`` as the report's ``options`` column says them."""
     return ", ".join(f"{k}={v}" for k, v in sorted(options.items()) if k != "return_mode")
 
 
