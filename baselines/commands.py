@@ -15,7 +15,7 @@ from typing import Any
 
 from ccpp_env.cli_args import add_dataclass_arguments
 from ccpp_env.cli_options import parse_seeds
-from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.config import PAPER_STRATEGIES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import ACTION_MODES, STARTS, EnvConfig
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.trial import default_warmup
@@ -114,7 +114,7 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--start", choices=STARTS, default="paper",
                         help="where every policy's episodes start, whatever its recipe says "
                         "(default: paper, all full at the base)")  # fmt: skip
-    parser.add_argument("--warm-fleet", choices=STRATEGIES, default="amtds-esc",
+    parser.add_argument("--warm-fleet", choices=PAPER_STRATEGIES, default="amtds-esc",
                         help="--start warm: the scripted fleet that warms up")  # fmt: skip
     parser.add_argument("--warm-ticks", type=int, default=50_000,
                         help="--start warm: ticks of the warm-up (default: 50000)")  # fmt: skip

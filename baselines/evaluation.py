@@ -24,7 +24,7 @@ import ccpp_env
 from baselines.recipes import episode_length
 from ccpp_env.bounds import scored_bound
 from ccpp_env.checks import check_choice, check_int
-from ccpp_env.config import BNPS_UPDATES, REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.config import BNPS_UPDATES, PAPER_STRATEGIES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import REWARDS, STARTS
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.trial import last_fifth, mean_se, measured_windows
@@ -73,7 +73,7 @@ class EvalSpec:
         for name, allowed in (("map", MAP_NAMES), ("regime", REGIMES),
                               ("return_mode", RETURN_MODES), ("reward", REWARDS),
                               ("bnps_update", BNPS_UPDATES), ("start", STARTS),
-                              ("warm_fleet", STRATEGIES)):  # fmt: skip
+                              ("warm_fleet", PAPER_STRATEGIES)):  # fmt: skip
             check_choice(name, getattr(self, name), allowed)
         for name, low in (("seed", 0), ("ticks", 1), ("warmup", 0), ("n_agents", 1),
                           ("warm_ticks", 1)):  # fmt: skip

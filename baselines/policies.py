@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ccpp_env.checks import check_choice
-from ccpp_env.config import REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.config import PAPER_STRATEGIES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs import CCPPEnv
 from ccpp_env.planning.codes import CHOICE_OF_STRATEGY, N_STRATEGIES, Check, Choice, Stat
 from ccpp_env.planning.decisions import finish_trip, scripted_decision, scripted_return
@@ -33,7 +33,7 @@ class ScriptedPolicy:
     which lands on the same ticks when T_wait divides T_check (20 and 100 in the paper).
 
     Args:
-        strategy: a name of ``ccpp_env.STRATEGIES``.
+        strategy: one of the paper's strategies (``ccpp_env.PAPER_STRATEGIES``).
         regime: ``usual``, ``return``, ``wait``, ``both`` or ``release`` (with the env's
             ``release_*`` options).
         return_mode: ``charge`` or ``dock`` (``both`` always docks after a Return).
@@ -47,7 +47,7 @@ class ScriptedPolicy:
         seed: int | None = None,
     ) -> None:  # fmt: skip
         for name, value, allowed in (
-            ("strategy", strategy, STRATEGIES),
+            ("strategy", strategy, PAPER_STRATEGIES),
             ("regime", regime, REGIMES),
             ("return_mode", return_mode, RETURN_MODES),
         ):

@@ -8,7 +8,7 @@ its maps (a)-(d); ``energy_lower_bound`` the least energy that can keep a map wi
 """
 
 from ccpp_env.bounds import EnergyBound, energy_lower_bound
-from ccpp_env.config import REGIMES, STRATEGIES, ModelConfig
+from ccpp_env.config import PAPER_STRATEGIES, REGIMES, STRATEGIES, ModelConfig
 from ccpp_env.envs import EnvConfig, env, parallel_env, raw_env
 from ccpp_env.maps import MAP_NAMES, GridMap, get_map, parse_map
 from ccpp_env.trial import TrialResult, run_trial
@@ -17,6 +17,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "MAP_NAMES",
+    "PAPER_STRATEGIES",
     "REGIMES",
     "STRATEGIES",
     "EnergyBound",

@@ -25,7 +25,10 @@ STRATEGIES = {
     "bnps": Controller.BNPS,
     "amtds": Controller.AMTDS,
     "amtds-esc": Controller.AMTDS_ESC,
+    "tours": Controller.TOURS,
 }
+#: The paper's strategies (``tours`` is the centralised planner of ``docs/controllers.md``).
+PAPER_STRATEGIES = ("r", "pgs", "rs", "bnps", "amtds", "amtds-esc")
 #: The paper's behaviour regimes: no energy saving, Return, Wait, Return (docking) plus Wait.
 PAPER_REGIMES = ("usual", "return", "wait", "both")
 #: Every regime: the paper's, and ``release`` (a charged robot stays at the base while the
@@ -73,7 +76,8 @@ class ModelConfig:
     """
 
     strategy: str = "amtds-esc"
-    """Target decision: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``."""
+    """Target decision: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``; or
+    ``tours``, the centralised planner (``docs/controllers.md``; regime ``usual`` only)."""
     regime: str = "usual"
     """Energy saving: ``usual`` (none), ``return``, ``wait`` or ``both`` (Return docking + Wait)."""
     n_agents: int = 20
@@ -159,6 +163,11 @@ class ModelConfig:
     """What PGS (alone, in BNPS's fallback and in AMTDS) ranks by: ``p``, EL = P_v (t - t_visit)
     (the paper), or ``sqrt_p``, sqrt(P_v) (t - t_visit): greedy on it visits nodes at rates
     proportional to sqrt(P_v), the energy bound's allocation (``docs/bounds.md``)."""
+    tours_margin: float = 0.1
+    """``tours``: the walks' periods aim at a mean dirt of (1 - tours_margin) D_req."""
+    tours_reserve: float = 30.0
+    """``tours``: moves of battery a crew keeps beyond its trip home when a relief is sent (at
+    most a tenth of a full battery's moves)."""
 
     def __post_init__(self) -> None:
         for name, allowed in CHOICES.items():
@@ -171,6 +180,18 @@ class ModelConfig:
         for name in ("bnps_alpha", "epsilon", "q_alpha", "k_return"):
             check_number(name, getattr(self, name), minimum=0, maximum=1)
         check_number("release_margin", self.release_margin, minimum=0, maximum=1)
+        check_number("tours_margin", self.tours_margin, minimum=0, maximum=1)
+        if self.tours_margin >= 1:
+            raise ValueError(
+                f"tours_margin={self.tours_margin!r} is not valid; it must be below 1 (the "
+                "walks would aim at no dirt)"
+            )
+        check_number("tours_reserve", self.tours_reserve, minimum=0)
+        if self.strategy == "tours" and self.regime != "usual":
+            raise ValueError(
+                f"regime={self.regime!r} is not valid with strategy='tours': the planner "
+                "decides itself which robots rest; use regime='usual'"
+            )
         check_number("q_init", self.q_init)
         if self.d_req is not None:
             check_number("d_req", self.d_req, minimum=0, above=True)
@@ -191,9 +212,9 @@ class ModelConfig:
         return self.n_agents * self.b_cons / (1.0 + self.k_charge * self.b_cons)
 
     @property
-    def saves_energy(self) -> bool:
-        """Whether the regime uses requirement estimation (needs a D_req)."""
-        return self.regime != "usual"
+    def needs_requirement(self) -> bool:
+        """Whether the controller needs a D_req (the regime estimates it, or ``tours``)."""
+        return self.regime != "usual" or self.strategy == "tours"
 
     @classmethod
     def from_options(cls, **options: Any) -> ModelConfig:

@@ -9,6 +9,8 @@ played by ``advance``.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ccpp_env.config import ModelConfig
@@ -19,11 +21,12 @@ from ccpp_env.core.metrics import accumulate_metrics, close_window, init_metrics
 from ccpp_env.core.visit_order import init_visit_order
 from ccpp_env.core.world import Battery, init_world, step_world
 from ccpp_env.maps import GridMap
-from ccpp_env.planning.codes import Gain, Mode, Trip
+from ccpp_env.planning.codes import Controller, Gain, Mode, Trip
 from ccpp_env.planning.controller import plan_fleet, record_tick
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
 from ccpp_env.planning.neighbourhood import build_class_rows
+from ccpp_env.planning.tours import init_crews, no_routes, plan_tours
 
 
 def build_static(
@@ -48,7 +51,21 @@ def build_static(
         params = params._replace(controller=int(controller), use_return=True, use_wait=False,
                                  dock=False)  # fmt: skip
     battery = Battery(float(config.b_max), float(config.b_cons), float(config.k_charge))
-    return Static(graph, build_class_rows(graph), params, battery)
+    routes = no_routes()
+    if params.controller == Controller.TOURS:
+        if d_req is None:
+            raise ValueError("strategy='tours' needs a requirement: pass d_req=...")
+        battery_params = (float(config.b_max), float(config.b_cons), float(config.k_charge))
+        plan = plan_tours(graph, d_req, config.tours_margin, config.tours_reserve, battery_params)
+        if plan.robots_needed > config.n_agents:
+            warnings.warn(
+                f"strategy='tours' needs about {plan.robots_needed} robots to keep its "
+                f"{len(plan.routes.slot_walk)} slots crewed and n_agents={config.n_agents}: "
+                "slots will go uncrewed and D will exceed the plan",
+                stacklevel=2,
+            )
+        routes = plan.routes
+    return Static(graph, build_class_rows(graph), params, battery, routes)
 
 
 def initial_batteries(config: ModelConfig) -> np.ndarray:
@@ -85,6 +102,7 @@ def new_episode(
         metrics=init_metrics(config.window, capacity),
         control=init_control(n),
         checks=init_check_log(check_capacity),
+        crews=init_crews(static.routes.slot_walk.shape[0], n),
     )
 
 
@@ -133,8 +151,8 @@ def advance(
         (ticks completed, agents awaiting a choice).
     """
     static, episode, rng = borrow(static), borrow(episode), borrow(rng)
-    graph, rows, params, battery = static
-    world, dirt, order, fleet, metrics, control, _ = episode
+    graph, rows, params, battery, _ = static
+    world, dirt, order, fleet, metrics, control, _, _ = episode
     played = 0
     while True:
         t = world.clock[0] + 1
@@ -184,10 +202,10 @@ class Simulation:
         check_capacity: int = 0,
     ) -> None:
         d_req = config.d_req if config.d_req is not None else grid_map.d_req
-        if config.saves_energy and d_req is None:
+        if config.needs_requirement and d_req is None:
+            what = "strategy='tours'" if config.strategy == "tours" else f"regime={config.regime!r}"
             raise ValueError(
-                f"regime={config.regime!r} needs a requirement: pass d_req=... (map "
-                f"{grid_map.name!r} has none)"
+                f"{what} needs a requirement: pass d_req=... (map {grid_map.name!r} has none)"
             )
         self.config = config
         self.d_req = d_req

@@ -10,7 +10,7 @@ from baselines.policies import ScriptedPolicy
 
 CELLS = [
     (strategy, regime, mode)
-    for strategy in ccpp_env.STRATEGIES
+    for strategy in ccpp_env.PAPER_STRATEGIES
     for regime, mode in [("usual", "charge"), ("return", "charge"), ("return", "dock"),
                          ("wait", "charge"), ("both", "charge")]
 ]  # fmt: skip

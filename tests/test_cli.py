@@ -112,7 +112,7 @@ def test_every_model_field_has_an_option_with_its_docstring_and_default(capsys):
         shown = "none" if field.default is None else str(field.default).lower()
         assert f"(default: {shown})" in action.help.lower(), field.name
     assert "--agents" in actions["n_agents"].option_strings
-    assert "{r,pgs,rs,bnps,amtds,amtds-esc}" == actions["strategy"].metavar
+    assert "{r,pgs,rs,bnps,amtds,amtds-esc,tours}" == actions["strategy"].metavar
     assert "--no-update-on-forced" in actions["update_on_forced"].option_strings
     assert cli.main(["run", "--help"]) == 0
     out = capsys.readouterr().out

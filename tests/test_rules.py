@@ -15,7 +15,9 @@ from ccpp_env.config import ModelConfig
 from ccpp_env.planning.codes import Stat
 from ccpp_env.simulation import Simulation
 
-STRATEGIES = list(ccpp_env.STRATEGIES)
+STRATEGIES = list(ccpp_env.PAPER_STRATEGIES)
+#: Every controller of run_trial: the paper's strategies under every regime, and the planner.
+CONTROLLERS = [(s, r) for s in STRATEGIES for r in ccpp_env.REGIMES] + [("tours", "usual")]
 # Small-map settings under which every regime acts within a few thousand ticks.
 SMALL = dict(b_max=90.0, n_range=6, t_check=10, t_wait=5, d_th=2)
 
@@ -25,8 +27,8 @@ def small_sim(walled_map, strategy="amtds-esc", regime="usual", seed=0, **option
     return Simulation(walled_map, config, seed, capacity=1000)
 
 
-@pytest.mark.parametrize("strategy", STRATEGIES)
-@pytest.mark.parametrize("regime", ccpp_env.REGIMES)
+@pytest.mark.filterwarnings("ignore:strategy='tours' needs about")  # a small fleet on purpose
+@pytest.mark.parametrize(("strategy", "regime"), CONTROLLERS)
 def test_every_tick_agents_move_one_edge_and_keep_battery_in_range(walled_map, strategy, regime):
     sim = small_sim(walled_map, strategy, regime, seed=1)
     neighbours = sim.static.graph.neighbours
@@ -145,19 +147,19 @@ def _small_results() -> dict[str, list[float]]:
         "#######\n#xx.yy#\n#.#B#x#\n#y....#\n#######", legend={"x": 0.2, "y": 0.05}, d_req=2.0
     )
     out = {}
-    for strategy in STRATEGIES:
-        for regime in ccpp_env.REGIMES:
-            config = ModelConfig(strategy=strategy, regime=regime, n_agents=3, **SMALL)
-            sim = Simulation(grid, config, seed=4, capacity=10)
-            sim.run(400)
-            out[f"{strategy}/{regime}"] = [
-                *sim.episode.metrics.D.tolist(),
-                *sim.episode.metrics.C.tolist(),
-                *sim.episode.fleet.stats.sum(axis=0).tolist(),
-            ]
+    for strategy, regime in CONTROLLERS:
+        config = ModelConfig(strategy=strategy, regime=regime, n_agents=3, **SMALL)
+        sim = Simulation(grid, config, seed=4, capacity=10)
+        sim.run(400)
+        out[f"{strategy}/{regime}"] = [
+            *sim.episode.metrics.D.tolist(),
+            *sim.episode.metrics.C.tolist(),
+            *sim.episode.fleet.stats.sum(axis=0).tolist(),
+        ]
     return out
 
 
+@pytest.mark.filterwarnings("ignore:strategy='tours' needs about")  # a small fleet on purpose
 def test_pure_python_path_gives_the_same_run_as_the_compiled_core():
     code = (
         "import json\n"

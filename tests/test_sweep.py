@@ -26,7 +26,13 @@ def test_grid_spells_out_every_combination_once():
     assert len(specs) == 24 and len({s.key for s in specs}) == 24
     assert {s.return_mode for s in specs if s.regime == "return"} == {"charge", "dock"}
     full = expand_grid("all", "all", "all", seeds=5, ticks=500_000)
-    assert len(full) == 4 * 6 * 4 * 5
+    assert len(full) == 4 * 6 * 4 * 5  # all: the paper's strategies and regimes
+    planner = expand_grid("d", "tours,pgs", "usual,wait", seeds=1, ticks=100)
+    assert [(s.strategy, s.regime) for s in planner] == [
+        ("tours", "usual"),
+        ("pgs", "usual"),
+        ("pgs", "wait"),
+    ]
     with pytest.raises(ValueError, match="strategies='greedy'"):
         expand_grid(strategies="greedy")
     with pytest.raises(ValueError, match="epsilon=2"):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ccpp_env.checks import check_bool, check_choice, check_int, check_number
-from ccpp_env.config import STRATEGIES, ModelConfig
+from ccpp_env.config import PAPER_STRATEGIES, ModelConfig
 
 ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")
@@ -68,7 +68,7 @@ class EnvConfig:
         check_choice("reward", self.reward, REWARDS)
         check_choice("render_mode", self.render_mode, RENDER_MODES, none_ok=True)
         check_choice("start", self.start, STARTS)
-        check_choice("warm_fleet", self.warm_fleet, STRATEGIES)
+        check_choice("warm_fleet", self.warm_fleet, PAPER_STRATEGIES)
         for name in ("max_cycles", "obs_radius", "coarse_size", "warm_ticks"):
             check_int(name, getattr(self, name))
         check_int("max_ticks", self.max_ticks, none_ok=True)

@@ -17,6 +17,7 @@ import numpy as np
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.world import Act, World
 from ccpp_env.planning.codes import NO_CHOICE, Check, Choice, Controller, Mode, Stat, Trip
+from ccpp_env.planning.crews import plan_tours
 from ccpp_env.planning.decisions import (
     external_target,
     finish_charge,
@@ -185,6 +186,9 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
     now = t - params.el_lag  # the decision time: t - 1 by default
     if params.controller == Controller.MOVES:
         plan_moves(now, graph, world, fleet, control, params, rng)
+        return 0
+    if params.controller == Controller.TOURS:
+        plan_tours(t, now, graph, static.routes, episode.crews, world, fleet, control, params, rng)
         return 0
     n_awaiting = 0
     for i in range(world.agents.shape[0]):

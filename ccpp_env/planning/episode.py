@@ -15,6 +15,7 @@ from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import Battery, World
 from ccpp_env.planning.fleet import CheckLog, Control, Fleet, PlanParams
 from ccpp_env.planning.neighbourhood import ClassRows
+from ccpp_env.planning.tours import Crews, Routes
 
 
 class Static(NamedTuple):
@@ -25,12 +26,14 @@ class Static(NamedTuple):
         rows: the graph's nodes by dirt class and row (BNPS).
         params: the planners' parameters (their ``controller`` says who decides).
         battery: (B_max, B_cons, k_charge).
+        routes: the centralised planner's walks and slots (empty for other controllers).
     """
 
     graph: Graph
     rows: ClassRows
     params: PlanParams
     battery: Battery
+    routes: Routes
 
 
 class Episode(NamedTuple):
@@ -44,6 +47,7 @@ class Episode(NamedTuple):
         metrics: D and C per window (eqs. 7-8).
         control: the step's inputs (choices) and outputs (planned actions, gains).
         checks: the energy-saving tests, when a caller asked to keep them.
+        crews: the centralised planner's slots and roles (empty for other controllers).
     """
 
     world: World
@@ -53,3 +57,4 @@ class Episode(NamedTuple):
     metrics: Metrics
     control: Control
     checks: CheckLog
+    crews: Crews

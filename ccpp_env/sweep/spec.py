@@ -10,7 +10,14 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from ccpp_env.checks import check_choice, check_int
-from ccpp_env.config import PAPER_REGIMES, REGIMES, RETURN_MODES, STRATEGIES, ModelConfig
+from ccpp_env.config import (
+    PAPER_REGIMES,
+    PAPER_STRATEGIES,
+    REGIMES,
+    RETURN_MODES,
+    STRATEGIES,
+    ModelConfig,
+)
 from ccpp_env.maps import MAP_NAMES
 
 
@@ -96,8 +103,10 @@ def expand_grid(
     """Every combination, as trial specs (``"all"`` or comma-separated names accepted).
 
     ``return_modes`` multiplies only the regimes with a Return (``return``); ``both``
-    always docks. ``seeds`` is a count (0..n-1) or the seeds themselves. ``options`` maps
-    ModelConfig fields to the values to sweep.
+    always docks. ``all`` strategies are the paper's six; ``tours`` (the centralised planner,
+    which decides its own rests) is paired with the ``usual`` regime only. ``seeds`` is a
+    count (0..n-1) or the seeds themselves. ``options`` maps ModelConfig fields to the values
+    to sweep.
     """
     seed_list = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
     modes = _names(return_modes, RETURN_MODES, "return_modes")
@@ -106,12 +115,14 @@ def expand_grid(
     specs = []
     for map_name, strategy, regime, agents, values, seed in itertools.product(
         _names(maps, MAP_NAMES, "maps"),
-        _names(strategies, STRATEGIES, "strategies"),
+        _names(strategies, STRATEGIES, "strategies", PAPER_STRATEGIES),
         _names(regimes, REGIMES, "regimes", PAPER_REGIMES),  # all: the paper's
         n_agents,
         itertools.product(*(grid_options[name] for name in option_names)),
         seed_list,
     ):
+        if strategy == "tours" and regime != "usual":
+            continue
         for mode in modes if regime == "return" else [None]:
             extra = dict(zip(option_names, values, strict=True))
             if mode is not None and mode != "charge":

@@ -1,0 +1,173 @@
+"""The centralised planner's tick (``Controller.TOURS``): crews, reliefs and trips home.
+
+Each slot of ``Routes`` is a cursor that moves along its walk at the walk's speed; at tick t
+it is at ``walk[floor(phase + speed t) mod L]``. One robot at a time, the slot's crew, stands
+on the cursor: it steps when the cursor steps (one edge, B_cons) and stands still, for free,
+when it does not. The planner knows every robot's position and battery (it is centralised)
+but reads no dirt. Per tick, in this order:
+
+1. **Handover.** A relief that waits at its meeting node when the cursor has passed it takes
+   the slot; the crew it relieves goes home to charge.
+2. **Dispatch.** A slot without a crew, or whose crew's battery would not last until a
+   relief sent now could meet the cursor and still carry it home with ``reserve`` moves to
+   spare, gets a relief: the fullest robot at the base (a full one if any; otherwise one that
+   can still go out, sweep and come back). It goes to the first node of the cursor's path
+   that it can reach before the cursor does, and waits there.
+3. **Moves.** Crews follow their cursors; reliefs and robots going home take GPG steps; robots
+   at the base charge, and once full stay there (charging keeps them full and cleans the
+   base). A crew whose next step would leave too little battery to reach the base goes home
+   at once (the slot is then crewed again by the next dispatch): no robot strands.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ccpp_env.core.graph import Graph, distance
+from ccpp_env.core.jit import inline_kernel, kernel
+from ccpp_env.core.world import Act, World
+from ccpp_env.planning.codes import Mode, Stat, Trip
+from ccpp_env.planning.decisions import finish_charge, start_trip
+from ccpp_env.planning.fleet import Control, Fleet, PlanParams
+from ccpp_env.planning.paths import next_step
+from ccpp_env.planning.tours import Crews, Role, Routes
+
+
+@inline_kernel
+def cursor_node(routes: Routes, k: int, t: int) -> int:
+    """The node of slot k's cursor at tick t."""
+    w = routes.slot_walk[k]
+    start, end = routes.walk_start[w], routes.walk_start[w + 1]
+    step = int(routes.slot_phase[k] + routes.walk_speed[w] * t)
+    return routes.walk[start + step % (end - start)]
+
+
+@kernel
+def meeting(graph: Graph, routes: Routes, k: int, t: int) -> tuple[int, int, int]:
+    """Where a relief that leaves the base at tick t meets slot k's cursor.
+
+    Returns:
+        (tau, x, steps): the first tick tau >= t whose cursor node x is at most tau - t moves
+        from the base, and how many times the cursor steps in ticks t..tau.
+    """
+    w = routes.slot_walk[k]
+    length = routes.walk_start[w + 1] - routes.walk_start[w]
+    limit = t + int(length / routes.walk_speed[w]) + 2 * length + 2
+    previous, steps = cursor_node(routes, k, t - 1), 0
+    for tau in range(t, limit):
+        x = cursor_node(routes, k, tau)
+        if x != previous:
+            steps += 1
+            previous = x
+        if distance(graph, graph.base, x) <= tau - t:
+            return tau, x, steps
+    return limit, graph.base, steps  # unreachable: a walk is closed and the map connected
+
+
+@inline_kernel
+def _send_home(i: int, crews: Crews, fleet: Fleet, pos: int, base: int) -> None:
+    crews.slot[i] = -1
+    if pos == base:
+        crews.role[i] = Role.AT_BASE
+        fleet.planners[i].mode = Mode.CHARGING
+    else:
+        crews.role[i] = Role.HOMING
+        start_trip(fleet.planners[i], fleet, i, base, -1, Trip.HOME_BATTERY)
+
+
+@kernel
+def _fullest_at_base(world: World, crews: Crews, routes: Routes, params: PlanParams) -> int:
+    """A full robot at the base, else the fullest that can still sweep; -1 if none."""
+    best, best_battery = -1, -1.0
+    for i in range(world.agents.shape[0]):
+        battery = world.agents[i].battery
+        if crews.role[i] == Role.AT_BASE and battery > best_battery:
+            best, best_battery = i, battery
+    if best < 0 or best_battery >= params.b_max:
+        return best
+    sweep = params.b_max / params.b_cons / 4.0  # at least a quarter of a charge of sweeping
+    return best if best_battery >= params.b_cons * (2 * routes.far + sweep) else -1
+
+
+@kernel
+def _dispatch(t: int, graph: Graph, routes: Routes, world: World, crews: Crews,
+              fleet: Fleet, params: PlanParams) -> None:  # fmt: skip
+    b_cons = params.b_cons
+    for k in range(crews.crew.shape[0]):
+        a = crews.crew[k]
+        if crews.relief[k] >= 0:
+            continue
+        if a >= 0 and world.agents[a].battery > b_cons * (3 * routes.far + routes.reserve + 2):
+            continue  # far from needing relief: no search
+        tau, x, steps = meeting(graph, routes, k, t)
+        if a >= 0:
+            need = b_cons * (steps + distance(graph, x, graph.base) + routes.reserve)
+            if world.agents[a].battery > need:
+                continue
+        r = _fullest_at_base(world, crews, routes, params)
+        if r < 0:
+            return  # nobody to send this tick
+        crews.relief[k], crews.meet_tick[k], crews.meet_node[k] = r, tau, x
+        crews.role[r], crews.slot[r] = Role.RELIEF, k
+        planner = fleet.planners[r]
+        planner.mode, planner.target, planner.trip_kind = Mode.TRAVEL, x, Trip.PATROL
+        planner.trip_strategy = -1
+        fleet.stats[r, Stat.TRIPS] += 1
+
+
+@kernel
+def plan_tours(
+    t: int,
+    now: int,
+    graph: Graph,
+    routes: Routes,
+    crews: Crews,
+    world: World,
+    fleet: Fleet,
+    control: Control,
+    params: PlanParams,
+    rng: np.random.Generator,
+) -> None:
+    """Plan tick t of every robot into ``control.kinds`` and ``control.nodes`` (module doc)."""
+    base, b_cons = graph.base, params.b_cons
+    for k in range(crews.crew.shape[0]):  # 1. handovers
+        r = crews.relief[k]
+        if r >= 0 and t > crews.meet_tick[k] and world.agents[r].position == crews.meet_node[k]:
+            a = crews.crew[k]
+            if a >= 0:
+                _send_home(a, crews, fleet, world.agents[a].position, base)
+            crews.crew[k], crews.relief[k] = r, -1
+            crews.role[r] = Role.CREW
+    _dispatch(t, graph, routes, world, crews, fleet, params)  # 2.
+    for i in range(world.agents.shape[0]):  # 3. moves
+        agent, planner, role = world.agents[i], fleet.planners[i], crews.role[i]
+        pos = agent.position
+        control.planned[i] = True
+        control.kinds[i], control.nodes[i] = Act.MOVE, pos
+        if role == Role.CREW:
+            target = cursor_node(routes, crews.slot[i], t)
+            if target != pos and distance(graph, pos, target) > 1:  # behind its cursor
+                target = next_step(graph, world.t_visit, now, pos, target, params.path_rule, rng)
+            spend = b_cons if target != pos else 0.0
+            if agent.battery - spend >= b_cons * distance(graph, target, base):
+                control.nodes[i] = target
+                continue
+            k = crews.slot[i]
+            crews.crew[k] = -1
+            _send_home(i, crews, fleet, pos, base)
+            role = crews.role[i]
+        if role == Role.RELIEF or role == Role.HOMING:
+            goal = base if role == Role.HOMING else crews.meet_node[crews.slot[i]]
+            if pos == base and role == Role.HOMING:
+                crews.role[i] = Role.AT_BASE
+                planner.mode = Mode.CHARGING
+                role = Role.AT_BASE
+            else:
+                control.nodes[i] = next_step(
+                    graph, world.t_visit, now, pos, goal, params.path_rule, rng
+                )
+                continue
+        if role == Role.AT_BASE:  # charge; a full robot goes on charging: it stays full
+            control.kinds[i] = Act.CHARGE
+            if planner.mode == Mode.CHARGING and agent.battery >= params.b_max:
+                finish_charge(i, planner, fleet, params)  # counts the charge, once
