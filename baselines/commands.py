@@ -147,7 +147,8 @@ def _spec_arguments(policy: str, return_mode: str = "charge") -> list[dict[str, 
         return [{"policy": policy}]
     strategy, _, regime = policy.partition("/")
     if regime == "all":
-        return [{"policy": strategy, "regime": r, "return_mode": m} for r, m in ALL_REGIMES]
+        regimes = ALL_REGIMES if strategy in PAPER_STRATEGIES else ALL_REGIMES[:1]  # tours: usual
+        return [{"policy": strategy, "regime": r, "return_mode": m} for r, m in regimes]
     if regime == "return-dock":
         return [{"policy": strategy, "regime": "return", "return_mode": "dock"}]
     if regime and regime not in REGIMES:

@@ -6,11 +6,15 @@ warm-up), the met share (the share of those windows with D <= D_req), C_ref = n 
 (1 + k_charge B_cons) for the saving 1 - C / C_ref, and the fleet's reward per tick (the sum
 over robots). Scripted agents play the strategy mode one decision at a time, which
 repeats ``run_trial`` exactly (``tests/test_baselines.py``); so their D and C are the paper
-experiment's. Scores go to the sweeps' SQLite store (table ``evaluations``).
+experiment's. The ``tours`` planner cannot act through the env's action modes: it plays the
+same start state, seed and ticks in the simulation itself (``_planner_score``), which is
+``run_trial`` from the paper's start, and its reward is the env's, from the same gains. Scores
+go to the sweeps' SQLite store (table ``evaluations``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import time
@@ -65,6 +69,11 @@ class EvalSpec:
     """``start="warm"``: ticks of the warm-up (not counted in ``ticks``)."""
 
     def __post_init__(self) -> None:
+        if self.policy == "tours" and self.regime != "usual":
+            raise ValueError(
+                f"regime={self.regime!r} is not valid with policy 'tours': the planner decides "
+                "itself which robots rest; use regime='usual'"
+            )
         if not self.scripted and not Path(self.policy).is_file():
             raise ValueError(
                 f"policy={self.policy!r} is not valid; give a strategy "
@@ -142,9 +151,58 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
     return policy, env
 
 
+def _planner_score(
+    spec: EvalSpec,
+) -> tuple[Any, list[tuple[float, float]], float, int, np.ndarray]:
+    """Play the ``tours`` planner from the env's start state.
+
+    Returns:
+        (the env, the windows, the reward after the warm-up, its ticks, the dirt counters).
+
+
+    The env of the spec (move mode) gives the config, the map, D_req and the reward's weights;
+    the planner's episode starts as the env's would (the same generator, the same warm-up) and
+    its reward sums the same per-tick gains after the warm-up.
+    """
+    from ccpp_env.planning.codes import Gain
+    from ccpp_env.planning.crews import adopt_fleet
+    from ccpp_env.simulation import Simulation, advance, build_static, warm_start
+
+    options = {"reward": spec.reward, "energy_weight": spec.energy_weight,
+               "requirement_penalty": spec.requirement_penalty, "start": spec.start}  # fmt: skip
+    if spec.start == "warm":
+        options.update(warm_fleet=spec.warm_fleet, warm_ticks=spec.warm_ticks)
+    env = ccpp_env.parallel_env(map_name=spec.map, n_agents=spec.n_agents, action_mode="move",
+                                max_cycles=spec.ticks, **options)  # fmt: skip
+    config = dataclasses.replace(env.config, strategy=spec.policy, regime="usual", d_req=env.d_req)
+    capacity = spec.ticks // config.window + 1
+    sim = Simulation(env.grid_map, config, spec.seed, capacity)
+    if spec.start == "warm":
+        warm = dataclasses.replace(config, strategy=spec.warm_fleet)
+        warm_static = build_static(sim.static.graph, warm, env.d_req)
+        sim.episode = warm_start(warm_static, sim.episode, sim.rng, spec.warm_ticks, config,
+                                 capacity, free_patrols=False)  # fmt: skip
+        adopt_fleet(sim.episode.crews, sim.episode.world, sim.episode.fleet, sim.static.graph.base)
+    weights, gains = env.reward_params(), sim.episode.control.gains
+    advance(sim.static, sim.episode, sim.rng, spec.warmup)
+    gains[:] = 0.0
+    advance(sim.static, sim.episode, sim.rng, spec.ticks - spec.warmup)
+    sim.close()
+    reward = float(weights.dirt_weight * gains[:, Gain.DIRT].sum()
+                   - weights.energy_weight * gains[:, Gain.ENERGY].sum()
+                   - weights.requirement_penalty * gains[:, Gain.EXCESS].sum())  # fmt: skip
+    metrics = sim.episode.metrics
+    n_windows = int(metrics.window[0].n_closed)
+    windows = list(zip(metrics.D[:n_windows].tolist(), metrics.C[:n_windows].tolist(),
+                       strict=True))  # fmt: skip
+    return env, windows, reward, spec.ticks - spec.warmup, sim.episode.dirt.counters.copy()
+
+
 def evaluate(spec: EvalSpec) -> dict[str, Any]:
     """Play ``spec`` and return its score (the columns of the store's ``evaluations``)."""
     start = time.perf_counter()
+    if spec.policy == "tours":
+        return _score(spec, *_planner_score(spec), start=start)
     policy, env = _policy_and_env(spec)
     observations, infos = env.reset(seed=spec.seed)
     policy.reset(env)
@@ -157,11 +215,25 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
         if before >= spec.warmup:  # the steps that start after the warm-up, whole
             reward_sum += sum(rewards.values())
             reward_ticks += env.tick - before
+    return _score(spec, env, windows, reward_sum, reward_ticks, start=start)
+
+
+def _score(
+    spec: EvalSpec,
+    env: Any,
+    windows: list[tuple[float, float]],
+    reward_sum: float,
+    reward_ticks: int,
+    counters: np.ndarray | None = None,
+    *,
+    start: float,
+) -> dict[str, Any]:
+    """The score's columns; ``counters`` are the dirt counters (default: the env's)."""
     d_all, c_all = (np.array(column, dtype=float) for column in zip(*windows, strict=True))
     measured = measured_windows(spec.warmup, env.config.window)
     d, c = d_all[measured], c_all[measured]
     d_req = float(env.d_req) if env.d_req else None
-    counters = env.episode.dirt.counters
+    counters = env.episode.dirt.counters if counters is None else counters
     return {
         "key": spec.key, "policy": spec.name, "kind": "scripted" if spec.scripted else "learned",
         "map": spec.map, "seed": spec.seed, "ticks": spec.ticks, "warmup": spec.warmup,

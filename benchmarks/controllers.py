@@ -2,13 +2,14 @@
 
 Per paper map, under the scoring protocol (the paper's start, 500,000 ticks, means over the
 windows after 50,000 ticks, then over seeds 3-7 with standard errors): AMTDS/ESC under the
-paper's five regimes, the ``release`` fleets (``docs/controllers.md``), and the trained
-models of ``results/learned.csv`` (the same protocol and seeds, scored by
-``benchmarks/learned.py``). Each row gives D/D_req, the met share, C, the saving and the share
-of the protocol bound's possible saving. The release margins were chosen on seeds 10-11
-(``MARGINS``: the largest saving with a met share of at least 0.9 there, else the highest met
-share). The trials go through the sweep runner into ``--db`` (resumable: a rerun plays only
-what is missing); the plot is saving against D/D_req, one panel per map.
+paper's five regimes, the ``release`` fleets and the centralised planner ``tours``
+(``docs/controllers.md``), and the trained models of ``results/learned.csv`` (the same
+protocol and seeds, scored by ``benchmarks/learned.py``). Each row gives D/D_req, the met share,
+C, the saving and the share of the protocol bound's possible saving. The margins were chosen on
+seeds 10-11: ``MARGINS`` (release) the largest saving with a met share of at least 0.9 there,
+else the highest met share; ``TOURS_MARGINS`` the largest saving with a met share of at least
+0.9 on each of the two seeds. The trials go through the sweep runner into ``--db`` (resumable:
+a rerun plays only what is missing); the plot is saving against D/D_req, one panel per map.
 """
 
 from __future__ import annotations
@@ -27,27 +28,32 @@ from ccpp_env.sweep.report import options_text, summarize
 RESULTS = Path(__file__).resolve().parent / "results"
 #: release_margin per map, chosen on seeds 10-11 (docs/controllers.md gives the tuning runs).
 MARGINS = {"a": 0.15, "b": 0.2, "c": 0.3, "d": 0.1}
-#: The paper's regimes of AMTDS/ESC: label -> (regime, options).
+#: tours_margin per map, chosen on seeds 10-11 (docs/controllers.md gives the tuning runs).
+TOURS_MARGINS = {"a": 0.15, "b": 0.05, "c": 0.1, "d": 0.1}
+#: The paper's regimes of AMTDS/ESC: label -> (strategy, regime, options).
 PAPER = {
-    "amtds-esc/usual": ("usual", {}),
-    "amtds-esc/return": ("return", {}),
-    "amtds-esc/return-dock": ("return", {"return_mode": "dock"}),
-    "amtds-esc/wait": ("wait", {}),
-    "amtds-esc/both": ("both", {}),
+    "amtds-esc/usual": ("amtds-esc", "usual", {}),
+    "amtds-esc/return": ("amtds-esc", "return", {}),
+    "amtds-esc/return-dock": ("amtds-esc", "return", {"return_mode": "dock"}),
+    "amtds-esc/wait": ("amtds-esc", "wait", {}),
+    "amtds-esc/both": ("amtds-esc", "both", {}),
 }
 
 
-def controllers(map_name: str) -> dict[str, tuple[str, dict[str, Any]]]:
-    """Label -> (regime, options) of every scripted controller on ``map_name``."""
-    margin = MARGINS[map_name]
-    release = {"release_margin": margin}
+def controllers(map_name: str) -> dict[str, tuple[str, str, dict[str, Any]]]:
+    """Label -> (strategy, regime, options) of every scripted controller on ``map_name``."""
+    release = {"release_margin": MARGINS[map_name]}
     return {
         **PAPER,
-        "release (visit times)": ("release", {**release}),
-        "release (visit times, sqrt P)": ("release", {**release, "pgs_weight": "sqrt_p"}),
-        "release (true D, sqrt P)": (
-            "release", {**release, "pgs_weight": "sqrt_p", "release_estimate": "true"}
+        "release (visit times)": ("amtds-esc", "release", {**release}),
+        "release (visit times, sqrt P)": (
+            "amtds-esc", "release", {**release, "pgs_weight": "sqrt_p"}
         ),
+        "release (true D, sqrt P)": (
+            "amtds-esc", "release",
+            {**release, "pgs_weight": "sqrt_p", "release_estimate": "true"},
+        ),
+        "tours": ("tours", "usual", {"tours_margin": TOURS_MARGINS[map_name]}),
     }  # fmt: skip
 
 
@@ -72,14 +78,14 @@ class Args:
 def main() -> None:
     args = parse_args(Args, description=__doc__ or "")
     specs: list[TrialSpec] = []
-    labels: dict[tuple[str, str, str, str], str] = {}
+    labels: dict[tuple[str, str, str, str, str], str] = {}
     for map_name in MAP_NAMES:
-        for label, (regime, options) in controllers(map_name).items():
+        for label, (strategy, regime, options) in controllers(map_name).items():
             options_key = options_text(options)
             mode = options.get("return_mode", "charge") if regime == "return" else None
-            labels[map_name, regime, mode or "", options_key] = label
+            labels[map_name, strategy, regime, mode or "", options_key] = label
             for seed in parse_seeds(args.seeds):
-                specs.append(TrialSpec(map_name, "amtds-esc", regime, seed, ticks=args.ticks,
+                specs.append(TrialSpec(map_name, strategy, regime, seed, ticks=args.ticks,
                                        options=tuple(sorted(options.items()))))  # fmt: skip
     summary = run_sweep(specs, args.db, workers=args.workers, progress=True)
     print(f"{summary.ran} trials run, {summary.already_stored} already stored")
@@ -89,7 +95,7 @@ def main() -> None:
     table = []
     for row in summarize(rows):
         mode = row["return_mode"] if row["regime"] == "return" else ""
-        name = labels.get((row["map"], row["regime"], mode, row["options"]))
+        name = labels.get((row["map"], row["strategy"], row["regime"], mode, row["options"]))
         if name is not None:
             table.append({"controller": name, **_columns(row)})
     table += _learned()
@@ -162,8 +168,9 @@ def _plot(table: list[dict[str, Any]], path: Path) -> None:
     for axis, map_name in zip(axes, MAP_NAMES, strict=True):
         rows = [r for r in table if r["map"] == map_name and r["D_over_D_req"] < 3]
         for r in rows:
-            marker = "s" if "release" in r["controller"] else ("^" if "ppo" in r["controller"]
-                                                               else "o")  # fmt: skip
+            name = r["controller"]
+            marker = ("s" if "release" in name else "^" if "ppo" in name
+                      else "D" if "tours" in name else "o")  # fmt: skip
             axis.errorbar(r["D_over_D_req"], 100 * r["saving"], xerr=r["D_se_over_D_req"],
                           yerr=100 * r["saving_se"], fmt=marker, label=r["controller"])  # fmt: skip
         if rows:

@@ -10,7 +10,7 @@ import pytest
 import ccpp_env
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
-from ccpp_env.planning.crews import cursor_node
+from ccpp_env.planning.crews import cursor_node, predicted_battery
 from ccpp_env.planning.tours import Role, closed_walk, plan_tours
 from ccpp_env.simulation import Simulation
 
@@ -163,3 +163,64 @@ def test_bad_planner_options_name_the_parameter(options, match):
 def test_the_planner_needs_a_requirement():
     with pytest.raises(ValueError, match="strategy='tours' needs a requirement"):
         ccpp_env.run_trial(map_str="Brr", strategy="tours", ticks=10)
+
+
+def _crewed_run(walled_map, tamper: bool) -> tuple[np.ndarray, int]:
+    config = ModelConfig(strategy="tours", n_agents=16, b_max=90.0, tours_reserve=2.0)
+    sim = Simulation(walled_map, config, seed=3, capacity=1000)
+    routes, crews, agents = sim.static.routes, sim.episode.crews, sim.episode.world.agents
+    checked, extra, raised = 0, 1000.0, np.zeros(config.n_agents, dtype=bool)
+    for t in range(1, 4001):
+        sim.run(1)
+        on_slot = [(k, r) for k, r in enumerate(crews.crew)
+                   if r >= 0 and crews.role[r] == Role.CREW and crews.slot[r] == k]  # fmt: skip
+        crewing = {robot for _, robot in on_slot}
+        for robot in np.flatnonzero(raised):  # off its slot: the true battery is back
+            if robot not in crewing:
+                agents["battery"][robot] -= extra
+                raised[robot] = False
+        for k, robot in on_slot:
+            truth = agents["battery"][robot] - (extra if raised[robot] else 0.0)
+            assert predicted_battery(routes, crews, sim.static.params, k, t) == truth, (t, k)
+            checked += 1
+            if tamper and not raised[robot]:  # a crew fuller than the planner could know
+                agents["battery"][robot] += extra
+                raised[robot] = True
+    return agents["position"].copy(), checked
+
+
+def test_the_dispatch_needs_only_what_the_base_knows(walled_map):
+    # A crew's battery is predicted exactly from its battery when it left the base, its way out
+    # and its cursor's steps. The dispatch reads that prediction: a crew whose true battery is
+    # raised while it is on its slot is relieved as before, and every robot moves as before.
+    positions, checked = _crewed_run(walled_map, tamper=False)
+    assert checked > 5000
+    tampered, _ = _crewed_run(walled_map, tamper=True)
+    np.testing.assert_array_equal(positions, tampered)
+
+
+def test_the_planner_scores_through_evaluate_as_in_run_trial():
+    from baselines.evaluation import EvalSpec, evaluate
+
+    score = evaluate(EvalSpec("tours", map="d", seed=3, ticks=20_000, warmup=2_000))
+    trial = ccpp_env.run_trial("d", "tours", ticks=20_000, seed=3)
+    np.testing.assert_array_equal(score["D"], trial.D)
+    np.testing.assert_array_equal(score["C"], trial.C)
+    # The env's paper reward summed over the robots: 1 per piece of dirt vacuumed, 0.01 per
+    # unit of energy, and each robot 1 per unit of D_t / D_req - 1 above the requirement, over
+    # the ticks after the warm-up.
+    sim = Simulation(ccpp_env.get_map("d"), ModelConfig(strategy="tours"), 3, capacity=300)
+    sim.run(2_000)
+    vacuumed, excess = sim.episode.dirt.counters[1], 0.0
+    for _ in range(18_000):
+        sim.run(1)
+        excess += max(0.0, sim.episode.dirt.counters[REMAINING] / 110.0 - 1.0)
+    dirt = sim.episode.dirt.counters[1] - vacuumed
+    energy = trial.C[20:].sum() * 100
+    expected = (dirt - 0.01 * energy - 20 * excess) / 18_000
+    assert score["reward_per_tick"] == pytest.approx(expected, rel=1e-9)
+    warm = evaluate(EvalSpec("tours", map="d", seed=3, ticks=20_000, warmup=2_000,
+                             start="warm", warm_ticks=5_000))  # fmt: skip
+    assert warm["dirt_arrived"] == warm["dirt_vacuumed"] + warm["dirt_remaining"]
+    with pytest.raises(ValueError, match="regime='both' is not valid with policy 'tours'"):
+        EvalSpec("tours", regime="both")

@@ -209,7 +209,7 @@ class CCPPEnv(ParallelEnv):
                 float(self.config.b_max), d_req, self.config.n_range, self.config.t_s,
                 s.obs_radius,
             ),
-            reward=self._reward_params(),
+            reward=self.reward_params(),
             max_ticks=self.start_tick + self.max_ticks,  # on the simulation's clock
         )  # fmt: skip
         self._warm_static = (
@@ -313,8 +313,12 @@ class CCPPEnv(ParallelEnv):
             dict(zip(agents, info, strict=True)),
         )
 
-    def _reward_params(self) -> RewardParams:
-        """The weights of the configured reward (see Rewards)."""
+    def reward_params(self) -> RewardParams:
+        """The weights of the configured reward (see Rewards).
+
+        r_i = ``dirt_weight`` L(i) - ``energy_weight`` E(i) - ``requirement_penalty`` excess,
+        per tick.
+        """
         s = self.env_config
         if s.reward == "constrained":
             if self.d_req is None:

@@ -1,10 +1,9 @@
-"""The centralised planner's tick (``Controller.TOURS``): crews, reliefs and trips home.
+"""The tours planner's tick (``Controller.TOURS``): crews, reliefs and trips home.
 
 Each slot of ``Routes`` is a cursor that moves along its walk at the walk's speed; at tick t
 it is at ``walk[floor(phase + speed t) mod L]``. One robot at a time, the slot's crew, stands
 on the cursor: it steps when the cursor steps (one edge, B_cons) and stands still, for free,
-when it does not. The planner knows every robot's position and battery (it is centralised)
-but reads no dirt. Per tick, in this order:
+when it does not. Per tick, in this order:
 
 1. **Handover.** A relief that waits at its meeting node when the cursor has passed it takes
    the slot; the crew it relieves goes home to charge.
@@ -16,7 +15,16 @@ but reads no dirt. Per tick, in this order:
 3. **Moves.** Crews follow their cursors; reliefs and robots going home take GPG steps; robots
    at the base charge, and once full stay there (charging keeps them full and cleans the
    base). A crew whose next step would leave too little battery to reach the base goes home
-   at once (the slot is then crewed again by the next dispatch): no robot strands.
+   at once: no robot strands.
+
+**What it reads.** The plan is one for the whole fleet, but running it needs only what the
+robots at the base know. The routes come from the map, P_v, D_req and the batteries; the
+cursors from the clock. A relief's battery is known when it leaves the base, and a crew's
+battery follows from it: B_cons per move on the way out (a shortest path), then B_cons per
+step of its cursor (``predicted_battery``). The dispatch reads that prediction, never a
+crew's battery, and no dirt; the test of the crew's own next step is the crew's own. So the
+robots could run it with the departures pooled at the base: ``tests/test_tours.py`` checks
+that the prediction is exact and that raising a crew's true battery changes nothing.
 """
 
 from __future__ import annotations
@@ -40,6 +48,19 @@ def cursor_node(routes: Routes, k: int, t: int) -> int:
     start, end = routes.walk_start[w], routes.walk_start[w + 1]
     step = int(routes.slot_phase[k] + routes.walk_speed[w] * t)
     return routes.walk[start + step % (end - start)]
+
+
+@inline_kernel
+def cursor_step(routes: Routes, k: int, t: int) -> int:
+    """How many steps slot k's cursor has made by tick t."""
+    return int(routes.slot_phase[k] + routes.walk_speed[routes.slot_walk[k]] * t)
+
+
+@inline_kernel
+def predicted_battery(routes: Routes, crews: Crews, params: PlanParams, k: int, t: int) -> float:
+    """Slot k's crew's battery at the end of tick t, from its takeover and its cursor alone."""
+    steps = cursor_step(routes, k, t) - cursor_step(routes, k, crews.crew_since[k])
+    return crews.crew_battery[k] - params.b_cons * steps
 
 
 @kernel
@@ -97,17 +118,19 @@ def _dispatch(t: int, graph: Graph, routes: Routes, world: World, crews: Crews,
         a = crews.crew[k]
         if crews.relief[k] >= 0:
             continue
-        if a >= 0 and world.agents[a].battery > b_cons * (3 * routes.far + routes.reserve + 2):
+        battery = predicted_battery(routes, crews, params, k, t - 1) if a >= 0 else 0.0
+        if a >= 0 and battery > b_cons * (3 * routes.far + routes.reserve + 2):
             continue  # far from needing relief: no search
         tau, x, steps = meeting(graph, routes, k, t)
         if a >= 0:
-            need = b_cons * (steps + distance(graph, x, graph.base) + routes.reserve)
-            if world.agents[a].battery > need:
+            need = b_cons * (steps + distance(graph, x, graph.base) + routes.reserve + 1)
+            if battery > need:
                 continue
         r = _fullest_at_base(world, crews, routes, params)
         if r < 0:
             return  # nobody to send this tick
         crews.relief[k], crews.meet_tick[k], crews.meet_node[k] = r, tau, x
+        crews.relief_battery[k] = world.agents[r].battery - b_cons * distance(graph, graph.base, x)
         crews.role[r], crews.slot[r] = Role.RELIEF, k
         planner = fleet.planners[r]
         planner.mode, planner.target, planner.trip_kind = Mode.TRAVEL, x, Trip.PATROL
@@ -134,9 +157,10 @@ def plan_tours(
         r = crews.relief[k]
         if r >= 0 and t > crews.meet_tick[k] and world.agents[r].position == crews.meet_node[k]:
             a = crews.crew[k]
-            if a >= 0:
+            if a >= 0 and crews.role[a] == Role.CREW and crews.slot[a] == k:
                 _send_home(a, crews, fleet, world.agents[a].position, base)
             crews.crew[k], crews.relief[k] = r, -1
+            crews.crew_battery[k], crews.crew_since[k] = crews.relief_battery[k], crews.meet_tick[k]
             crews.role[r] = Role.CREW
     _dispatch(t, graph, routes, world, crews, fleet, params)  # 2.
     for i in range(world.agents.shape[0]):  # 3. moves
@@ -152,9 +176,7 @@ def plan_tours(
             if agent.battery - spend >= b_cons * distance(graph, target, base):
                 control.nodes[i] = target
                 continue
-            k = crews.slot[i]
-            crews.crew[k] = -1
-            _send_home(i, crews, fleet, pos, base)
+            _send_home(i, crews, fleet, pos, base)  # its slot's prediction runs low: relieved
             role = crews.role[i]
         if role == Role.RELIEF or role == Role.HOMING:
             goal = base if role == Role.HOMING else crews.meet_node[crews.slot[i]]
@@ -171,3 +193,16 @@ def plan_tours(
             control.kinds[i] = Act.CHARGE
             if planner.mode == Mode.CHARGING and agent.battery >= params.b_max:
                 finish_charge(i, planner, fleet, params)  # counts the charge, once
+
+
+@kernel
+def adopt_fleet(crews: Crews, world: World, fleet: Fleet, base: int) -> None:
+    """Take over a fleet that another controller has run (a warm start).
+
+    No slot is crewed yet, robots at the base charge, and the others go home first.
+    """
+    crews.crew[:] = -1
+    crews.relief[:] = -1
+    crews.slot[:] = -1
+    for i in range(world.agents.shape[0]):
+        _send_home(i, crews, fleet, world.agents[i].position, base)

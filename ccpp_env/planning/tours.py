@@ -86,6 +86,10 @@ class Crews(NamedTuple):
         relief: (n_slots,) int64 the robot on its way to take the slot over (-1: none).
         meet_tick: (n_slots,) int64 the tick the cursor reaches the relief's meeting node.
         meet_node: (n_slots,) int64 where the relief waits.
+        relief_battery: (n_slots,) float64 the relief's battery when it reaches the meeting
+            node: its battery when it left the base less B_cons per move of the way.
+        crew_battery: (n_slots,) float64 the crew's battery when it took the slot over.
+        crew_since: (n_slots,) int64 the tick it took the slot over (its meeting tick).
         role: (n,) int64 each robot's ``Role``.
         slot: (n,) int64 each robot's slot (-1: none).
     """
@@ -94,6 +98,9 @@ class Crews(NamedTuple):
     relief: np.ndarray
     meet_tick: np.ndarray
     meet_node: np.ndarray
+    relief_battery: np.ndarray
+    crew_battery: np.ndarray
+    crew_since: np.ndarray
     role: np.ndarray
     slot: np.ndarray
 
@@ -105,6 +112,9 @@ def init_crews(n_slots: int, n_agents: int) -> Crews:
         relief=np.full(n_slots, -1, dtype=np.int64),
         meet_tick=np.zeros(n_slots, dtype=np.int64),
         meet_node=np.zeros(n_slots, dtype=np.int64),
+        relief_battery=np.zeros(n_slots),
+        crew_battery=np.zeros(n_slots),
+        crew_since=np.zeros(n_slots, dtype=np.int64),
         role=np.zeros(n_agents if n_slots > 0 else 0, dtype=np.int64),
         slot=np.full(n_agents if n_slots > 0 else 0, -1, dtype=np.int64),
     )
