@@ -15,13 +15,15 @@ a rerun plays only what is missing); the plot is saving against D/D_req, one pan
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ccpp_env.bounds import scored_bound
 from ccpp_env.cli_args import parse_args
 from ccpp_env.cli_options import parse_seeds
-from ccpp_env.maps import MAP_NAMES
+from ccpp_env.maps import MAP_NAMES, get_map
 from ccpp_env.sweep import ResultStore, TrialSpec, run_sweep
 from ccpp_env.sweep.report import options_text, summarize
 
@@ -99,6 +101,7 @@ def main() -> None:
         if name is not None:
             table.append({"controller": name, **_columns(row)})
     table += _learned()
+    table += _training_seeds()
     table.sort(key=lambda r: (r["map"], r["controller"]))
     _write(table, Path(args.out))
     _plot(table, Path(args.plot))
@@ -138,6 +141,38 @@ def _learned() -> list[dict[str, Any]]:
                                       if k not in ("policy", "map", "start")}  # fmt: skip
             values.update(map=row["map"], controller=row["policy"])
             rows.append({"controller": row["policy"], **_columns(values)})
+    return rows
+
+
+def _training_seeds() -> list[dict[str, Any]]:
+    """The constrained policy over its training seeds (``results/training_seeds_<map>.csv``).
+
+    The row's standard errors are over the training seeds (each seed's score is its mean over
+    the scoring seeds 3-7), so it says how much of the learned row is the learner.
+    """
+    rows = []
+    for path in sorted(RESULTS.glob("training_seeds_*.csv")):
+        with path.open(encoding="utf-8") as handle:
+            seeds = list(csv.DictReader(handle))
+        mean = next(row for row in seeds if row["training_seed"] == "mean")
+        map_name, d_req = mean["map"], get_map(mean["map"]).d_req or math.nan
+        value = {k: float(v) if v else math.nan for k, v in mean.items()
+                 if k not in ("map", "training_seed", "scoring_seeds")}  # fmt: skip
+        bound = scored_bound(map_name, d_req, 20)
+        assert bound is not None
+        reached = bound.reached_within(value["saving"], value["saving_se"],
+                                       value["D_over_D_req"] * d_req)  # fmt: skip
+        label = f"lagrangian-ppo-strategy ({len(seeds) - 1} training seeds)"
+        rows.append({"controller": label, **_columns({
+            "map": map_name, "seeds": len(seeds) - 1, "ticks": 500_000, "warmup": 50_000,
+            "c_reference": bound.c_reference, "d_req": d_req,
+            "D_mean": value["D_over_D_req"] * d_req, "D_se": value["D_over_D_req_se"] * d_req,
+            "met_share": value["met_share"], "met_se": value["met_share_se"],
+            "C_mean": value["C_mean"], "C_se": value["C_mean_se"], "saving": value["saving"],
+            "saving_se": value["saving_se"], "c_min": bound.c_min,
+            "bound_fraction": reached[0] if reached else math.nan,
+            "bound_fraction_se": reached[1] if reached else math.nan, "C_tail": math.nan,
+        })})  # fmt: skip
     return rows
 
 
