@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 TORCH := torch==2.13.0
 EXTRAS := dev,train,plot,ray
 
-.PHONY: setup setup-all test lint typecheck pytest demo bench clean clean-cache
+.PHONY: setup setup-all test test-oldest test-clients lint typecheck pytest demo bench clean clean-cache
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -33,9 +33,43 @@ typecheck: setup
 	$(BIN)/mypy
 
 pytest: setup
-	$(BIN)/python -m pytest -q -m "slow or not slow"
+	$(BIN)/python -m pytest -q -m "(slow or not slow) and not clients"
 
 test: lint typecheck pytest
+
+# The env's suite against the oldest PettingZoo and Gymnasium that pyproject admits, in a
+# venv of its own (.ci/run runs it; `pettingzoo.register` exists only from 1.27).
+OLDEST := .venv-oldest
+OLDEST_PINS := "pettingzoo==1.24.*" "gymnasium==1.0.*" "numpy>=1.24" "numba>=0.58" "tqdm>=4.60"
+ENV_TESTS := tests/test_env.py tests/test_env_strategy.py tests/test_infos.py tests/test_rules.py \
+	tests/test_equations.py tests/test_maps.py tests/test_golden.py
+
+$(OLDEST)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(OLDEST)
+	$(OLDEST)/bin/python -m pip install --quiet --upgrade pip
+	$(OLDEST)/bin/python -m pip install --quiet $(OLDEST_PINS) pytest pytest-xdist hypothesis
+	$(OLDEST)/bin/python -m pip install --quiet --no-deps -e .
+	@touch $@
+
+test-oldest: $(OLDEST)/.installed
+	$(OLDEST)/bin/python -c "import pettingzoo; print('pettingzoo', pettingzoo.__version__)"
+	$(OLDEST)/bin/python -m pytest -q -n 2 -p no:cacheprovider $(ENV_TESTS)
+
+# The client libraries' examples (examples/*), each client in a venv of its own built from
+# requirements/<name>.txt (their pins clash: docs/ecosystem.md); torch stays at $(TORCH).
+CLIENTS := clients benchmarl agilerl
+
+.venv-%/.installed: requirements/%.txt pyproject.toml
+	$(PYTHON) -m venv .venv-$*
+	.venv-$*/bin/python -m pip install --quiet --upgrade pip
+	.venv-$*/bin/python -m pip install --quiet $(TORCH)
+	.venv-$*/bin/python -m pip install --quiet -r requirements/$*.txt
+	.venv-$*/bin/python -m pip install --quiet --no-deps -e .
+	.venv-$*/bin/python -c "import torch; assert torch.__version__.startswith('2.13.0'), torch.__version__"
+	@touch $@
+
+test-clients: setup $(foreach c,$(CLIENTS),.venv-$(c)/.installed)
+	$(BIN)/python -m pytest -q -m clients tests/test_clients.py
 
 # The main job: a short scripted-baseline benchmark printing a D/C table.
 demo: setup
@@ -50,4 +84,5 @@ clean-cache:
 	rm -rf "$${XDG_CACHE_HOME:-$$HOME/.cache}/ccpp_env"
 
 clean: clean-cache
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache *.egg-info
+	rm -rf $(VENV) $(OLDEST) $(foreach c,$(CLIENTS),.venv-$(c)) .pytest_cache .mypy_cache \
+		.ruff_cache *.egg-info

@@ -127,7 +127,8 @@ class EvalSpec:
 def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
     options = {"reward": spec.reward, "energy_weight": spec.energy_weight,
                "requirement_penalty": spec.requirement_penalty,
-               "bnps_update": spec.bnps_update, "start": spec.start}  # fmt: skip
+               "bnps_update": spec.bnps_update, "start": spec.start,
+               "info_windows": True}  # fmt: skip
     if spec.start == "warm":
         options.update(warm_fleet=spec.warm_fleet, warm_ticks=spec.warm_ticks)
     if spec.scripted:

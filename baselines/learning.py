@@ -92,7 +92,9 @@ def make_training_env(recipe: Recipe, normalizer: Path | None = None) -> Any:
 
     from ccpp_env.vector import make_vec_env
 
-    venv: Any = VecMonitor(make_vec_env(recipe.num_envs, **recipe.env_kwargs()))
+    kwargs = recipe.env_kwargs()  # the learning curve reads every window closed in a step
+    kwargs["env_config"] = dataclasses.replace(kwargs["env_config"], info_windows=True)
+    venv: Any = VecMonitor(make_vec_env(recipe.num_envs, **kwargs))
     if recipe.cost_budget is not None:  # Lagrangian PPO: r - mu x cost_indicator
         venv = lagrangian_env(venv, recipe.n_agents, recipe.multiplier_init)
     if not recipe.normalize_reward:

@@ -37,8 +37,12 @@ __all__ = [
 
 
 def _register() -> None:
-    from pettingzoo import register
+    """Register the env in PettingZoo's registries, which exist from PettingZoo 1.27 on."""
+    import pettingzoo
 
+    register = getattr(pettingzoo, "register", None)
+    if register is None:  # PettingZoo 1.24-1.26: build the env with parallel_env() / env()
+        return
     register("parallel", "ccpp/CCPP-v0", entry_point="ccpp_env.envs:parallel_env")
     register("aec", "ccpp/CCPP-v0", entry_point="ccpp_env.envs:env")
 

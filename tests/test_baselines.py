@@ -19,7 +19,7 @@ CELLS = [
 def play(strategy, regime, return_mode, seed, ticks, sequential, map_name="b", policy_seed=None):
     env = ccpp_env.parallel_env(
         map_name=map_name, action_mode="strategy", max_ticks=ticks, max_cycles=10**9,
-        sequential_decisions=sequential, return_mode=return_mode,
+        sequential_decisions=sequential, return_mode=return_mode, info_windows=True,
     )  # fmt: skip
     policy = ScriptedPolicy(strategy, regime, return_mode, seed=policy_seed)
     observations, infos = env.reset(seed=seed)

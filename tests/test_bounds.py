@@ -128,7 +128,8 @@ def test_a_simulated_periodic_round_holds_the_dirt_the_bound_assumes():
     # one robot in the env goes base -> x -> base and rests 3 ticks: x is cleaned every 5
     # ticks, so its mean dirt is P (5 - 1) / 2 = 0.4, and C is 2 moves x B_cons / 5 ticks
     grid = ccpp_env.parse_map("Bx", legend={"x": 0.2}, base_p=0.0)
-    env = ccpp_env.parallel_env(map_name=grid, n_agents=1, b_max=1e6, max_cycles=50_000, d_req=1.0)
+    env = ccpp_env.parallel_env(map_name=grid, n_agents=1, b_max=1e6, max_cycles=50_000, d_req=1.0,
+                                info_windows=True)  # fmt: skip
     env.reset(seed=3)
     rounds = itertools.cycle([Action.EAST, Action.WEST] + [Action.WAIT] * 3)
     windows = []

@@ -62,6 +62,7 @@ def test_pettingzoo_render():
     )
 
 
+@pytest.mark.skipif(not hasattr(pettingzoo, "register"), reason="registries exist from 1.27")
 def test_registered_in_pettingzoo_registries():
     par = pettingzoo.make("parallel", "ccpp/CCPP-v0", map_name="d", n_agents=2, max_cycles=5)
     aec = pettingzoo.make("aec", "ccpp/CCPP-v0", map_name="d", n_agents=2, max_cycles=5)

@@ -38,7 +38,7 @@ def test_every_robot_decides_at_the_start_and_only_deciders_may_choose():
 
 
 def test_ticks_in_infos_add_up_and_windows_are_reported_once():
-    env = make(max_ticks=1234)
+    env = make(max_ticks=1234, info_windows=True)
     observations, _ = env.reset(seed=2)
     total, windows = 0, 0
     while env.agents:

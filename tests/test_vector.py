@@ -81,6 +81,8 @@ def test_the_batched_step_equals_stepping_each_copy_on_its_own(mode):
                 slot = 4 * k + i
                 assert rewards[slot] == np.float32(reward[agent])
                 assert dones[slot] == truncation[agent]
+                mask = info[agent].pop("action_mask")
+                assert np.array_equal(infos[slot]["action_mask"], mask)
                 assert {key: infos[slot][key] for key in info[agent]} == info[agent]
             if truncation["robot_0"]:
                 terminal = expected[k]["robot_0"]["observation"]

@@ -62,6 +62,9 @@ class EnvConfig:
     """``start="warm"``: the strategy of the scripted fleet (usual regime) that warms up."""
     warm_ticks: int = 50_000
     """``start="warm"``: ticks of the warm-up (the package's burn-in of 500,000 ticks)."""
+    info_windows: bool = False
+    """Add ``infos[agent]["windows"]``, every (D, C) closed during the step: a list whose length
+    changes, so off by default (clients that stack infos need fixed shapes)."""
 
     def __post_init__(self) -> None:
         check_choice("action_mode", self.action_mode, ACTION_MODES)
@@ -76,7 +79,7 @@ class EnvConfig:
             raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
         for name in ("energy_weight", "requirement_penalty"):
             check_number(name, getattr(self, name), minimum=0)
-        for name in ("flat_observation", "sequential_decisions", "team_reward"):
+        for name in ("flat_observation", "sequential_decisions", "team_reward", "info_windows"):
             check_bool(name, getattr(self, name), error=TypeError)
 
     @property

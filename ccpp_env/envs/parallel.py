@@ -120,16 +120,30 @@ class CCPPEnv(ParallelEnv):
 
     ## Information
 
-    ``infos[agent]``: ``tick``, ``ticks`` (ticks played by this step, 1 in move mode),
-    ``window_closed`` (a 100-tick window just ended) with ``D`` and ``C`` of the last closed
-    window (eqs. 7-8; None before the first), ``windows`` (every (D, C) closed during this
-    step), ``dirt`` (D_t now), ``energy`` (the robot's energy used during this step),
-    ``cost`` (the fleet's max(0, D_t / D_req - 1) summed over the step's ticks; 0 without a
-    D_req) and ``cost_indicator`` (the step's ticks with D_t > D_req),
-    ``forced_return`` (on a trip home forced by the battery), and what the robot is asked
-    next: ``deciding`` (move mode: the robot is free, its action applies; strategy mode: it
-    must choose), ``checkpoint`` (the choice is a Return check, NOOP keeps the trip) and
-    ``charged`` (the decision follows a full charge: the paper's Wait check is due).
+    ``infos[agent]`` has the same keys, each of one type and shape, at every step of both
+    modes and at ``reset`` (so clients that stack infos into arrays, like TorchRL and
+    Tianshou, can):
+
+    | key | type | meaning |
+    |---|---|---|
+    | ``tick`` | int | ticks played since the start |
+    | ``ticks`` | int | ticks played by this step (1 in move mode) |
+    | ``window_closed`` | bool | a 100-tick window ended during this step |
+    | ``window_count`` | int | windows closed since the start |
+    | ``D``, ``C`` | float | the last closed window's D and C (eqs. 7-8); 0.0 before the first |
+    | ``dirt`` | int | D_t now |
+    | ``energy`` | float | the robot's energy used during this step |
+    | ``cost`` | float | the fleet's max(0, D_t / D_req - 1) over the step's ticks (0: no D_req) |
+    | ``cost_indicator`` | float | the step's ticks with D_t > D_req |
+    | ``forced_return`` | bool | on a trip home forced by the battery |
+    | ``deciding`` | bool | move mode: its action applies; strategy mode: it must choose |
+    | ``checkpoint`` | bool | the choice is a Return check (NOOP keeps the trip) |
+    | ``charged`` | bool | the decision follows a full charge (the paper's Wait check is due) |
+    | ``action_mask`` | int8 array (n_actions,) | the legal actions, as in the observation |
+
+    ``info_windows=True`` adds ``windows``: every (D, C) closed during the step, a list whose
+    length changes from step to step (a strategy-mode step can close several windows; the
+    evaluation and the learning curves read it).
 
     ## Arguments
 
@@ -145,6 +159,7 @@ class CCPPEnv(ParallelEnv):
     | ``start`` | ``"paper"`` | ``"paper"``, ``"staggered"`` or ``"warm"`` (see Starting State) |
     | ``warm_fleet`` | ``"amtds-esc"`` | the scripted strategy of a warm start's warm-up |
     | ``warm_ticks`` | 50000 | ticks of a warm start's warm-up |
+    | ``info_windows`` | False | add ``infos[agent]["windows"]`` (see Information) |
     | ``render_mode`` | None | ``"human"`` (prints the ANSI frame), ``"rgb_array"``, ``"ansi"`` |
     | ``flat_observation`` | False | observations without the action mask |
     | ``reward`` | ``"paper"`` | see Rewards; ``energy_weight`` 0.01, ``requirement_penalty`` 1.0 |
@@ -290,7 +305,7 @@ class CCPPEnv(ParallelEnv):
         self._batch.start(0)
         self._windows_seen = 0
         self._steps = 0
-        self._last_window: tuple[float | None, float | None] = (None, None)
+        self._last_window: tuple[float, float] = (0.0, 0.0)
         self.agents = self.possible_agents[:]
         infos = self._infos(self.tick, 0, [], int(self._copy.status[Status.DIRT]))
         return self._observations(), dict(zip(self.possible_agents, infos, strict=True))
@@ -298,9 +313,17 @@ class CCPPEnv(ParallelEnv):
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Play one tick (move mode) or up to the next decision (strategy mode).
 
-        Agents missing from ``actions``, and actions out of range, count as action 0.
+        Agents missing from ``actions``, and actions out of range, count as action 0. After
+        the episode has ended (``agents`` is empty) a step plays nothing and returns five
+        empty dicts, as PettingZoo's parallel wrappers do; call ``reset`` to play on.
+
+        Raises:
+            RuntimeError: before the first ``reset``.
         """
-        assert self._batch is not None and self._copy is not None, "call reset() before step()"
+        if self._batch is None or self._copy is None:
+            raise RuntimeError("step() before reset(): call reset() first")
+        if not self.agents:
+            return {}, {}, {}, {}, {}
         agents = self.possible_agents
         chosen = np.fromiter(map(actions.get, agents, itertools.repeat(0)), np.int64, len(agents))
         played = self._batch.step(chosen[None])
@@ -363,7 +386,8 @@ class CCPPEnv(ParallelEnv):
     @property
     def copy(self) -> EnvCopy:
         """The running episode with its observation and mask arrays (see ``EnvCopy``)."""
-        assert self._copy is not None, "call reset() first"
+        if self._copy is None:
+            raise RuntimeError("the env has no episode yet: call reset() first")
         return self._copy
 
     @property
@@ -424,16 +448,19 @@ class CCPPEnv(ParallelEnv):
         self, tick: int, ticks: int, windows: list[tuple[float, float]], dirt: int
     ) -> list[dict[str, Any]]:
         d, c = self._last_window
-        common = {
-            "tick": tick, "ticks": ticks, "window_closed": bool(windows), "windows": windows,
-            "D": d, "C": c, "dirt": dirt,
+        common: dict[str, Any] = {
+            "tick": int(tick), "ticks": int(ticks), "window_closed": bool(windows),
+            "window_count": self._windows_seen, "D": float(d), "C": float(c), "dirt": int(dirt),
         }  # fmt: skip
+        if self.env_config.info_windows:
+            common["windows"] = windows
         gains = self.copy.episode.control.gains
         common["cost"] = float(gains[0, Gain.EXCESS])  # the same for every robot: the fleet's
         common["cost_indicator"] = float(gains[0, Gain.VIOLATED])
         infos = []
-        for (forced, deciding, checkpoint, charged), used in zip(
-            self.copy.flags.tolist(), gains[:, Gain.ENERGY].tolist(), strict=True
+        masks = self.copy.masks.copy()  # rows of a fresh array: never overwritten later
+        for (forced, deciding, checkpoint, charged), used, mask in zip(
+            self.copy.flags.tolist(), gains[:, Gain.ENERGY].tolist(), masks, strict=True
         ):
             info = common.copy()  # a dict per robot: a caller may change its own
             info["forced_return"] = forced
@@ -441,6 +468,7 @@ class CCPPEnv(ParallelEnv):
             info["deciding"] = deciding
             info["checkpoint"] = checkpoint
             info["charged"] = charged
+            info["action_mask"] = mask
             infos.append(info)
         return infos
 
