@@ -28,6 +28,7 @@ import numpy as np
 
 from baselines.lagrangian import lagrangian_env, multiplier_callback
 from baselines.recipes import RESUMABLE, Recipe, default_recipe
+from baselines.safe_load import model_data, model_objects
 from ccpp_env.config import ModelConfig
 from ccpp_env.envs.config import ENV_FIELDS
 from ccpp_env.extras import DependencyNotInstalled
@@ -206,7 +207,8 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     model_file, normalizer = _checkpoint(out, latest) if latest is not None else (None, None)
     venv = make_training_env(recipe, normalizer)
     if model_file is not None:
-        model = algorithm.load(model_file, env=venv, device="cpu")
+        model = algorithm.load(model_file, env=venv, device="cpu", custom_objects=_objects(
+            model_file, recipe, venv.observation_space, venv.action_space))  # fmt: skip
         model.set_random_seed(recipe.seed + model.num_timesteps)
     else:
         model = build_model(recipe, venv, tensorboard_log=_tensorboard_dir(out), verbose=verbose)
@@ -366,18 +368,25 @@ def load_policy(path: str | Path, deterministic: bool | None = None) -> LearnedP
     Example: ``policy = load_policy("runs/ppo/model.zip"); env = policy.make_env();
     obs, _ = env.reset(seed=0); policy.reset(env); env.step(policy.act(obs))``.
     """
-    import zipfile
+    from ccpp_env.vector import make_vec_env
 
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"path={str(path)!r} is not a file")
-    with zipfile.ZipFile(path) as archive:
-        data = json.loads(archive.read("data"))
-    recipe = data.get("ccpp_recipe")
-    if recipe is None:
+    data = model_data(path)
+    if not isinstance(data.get("ccpp_recipe"), dict):
         raise ValueError(f"{path} carries no ccpp recipe: train it with baselines.learning")
-    algorithm = _algorithm_class(recipe["algorithm"])
-    return LearnedPolicy(algorithm.load(path, device="cpu"), deterministic)
+    recipe = Recipe.from_dict(data["ccpp_recipe"])
+    algorithm = _algorithm_class(recipe.algorithm)
+    spaces = make_vec_env(1, **recipe.env_kwargs())  # the spaces the model was trained on
+    objects = _objects(path, recipe, spaces.observation_space, spaces.action_space)
+    return LearnedPolicy(algorithm.load(path, device="cpu", custom_objects=objects), deterministic)
+
+
+def _objects(path: Path, recipe: Recipe, observation_space: Any, action_space: Any) -> Any:
+    """``custom_objects`` that load ``path`` without unpickling (``baselines.safe_load``)."""
+    return model_objects(model_data(path), recipe.algorithm, recipe.learning_rate,
+                         recipe.clip_range, observation_space, action_space, path)  # fmt: skip
 
 
 __all__ = ["LearnedPolicy", "MissingExtraError", "Recipe", "default_recipe", "load_policy", "train"]
