@@ -8,7 +8,13 @@ import types
 import numpy as np
 import pettingzoo
 import pytest
-from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render_test
+from pettingzoo.test import (
+    api_test,
+    bombardment_test,
+    max_cycles_test,
+    parallel_api_test,
+    render_test,
+)
 
 import ccpp_env
 from ccpp_env.envs import Action
@@ -43,6 +49,15 @@ def test_pettingzoo_parallel_api(kwargs):
 @pytest.mark.parametrize("kwargs", CONFIGS.values(), ids=CONFIGS.keys())
 def test_pettingzoo_aec_api(kwargs):
     api_test(ccpp_env.env(**kwargs), num_cycles=100)
+
+
+@pytest.mark.parametrize("mode", ["move", "strategy"])
+def test_pettingzoo_bombardment_with_the_flat_observation(mode):
+    # PettingZoo's bombardment_test compares observations as arrays (``.shape``), so it takes
+    # the flat observation; with the Dict observation it fails in PettingZoo's own
+    # test_observation (AttributeError: 'dict' object has no attribute 'shape').
+    env = ccpp_env.env(map_str=WALLED, n_agents=3, action_mode=mode, flat_observation=True)
+    bombardment_test(env, cycles=300)
 
 
 @pytest.mark.parametrize("mode", ["move", "strategy"])
