@@ -26,12 +26,24 @@ def check_choice(name: str, value: Any, allowed: Iterable[Any], *, none_ok: bool
         raise invalid(name, value, f"choose {'None or ' if none_ok else ''}one of {listed}")
 
 
-def check_int(name: str, value: Any, minimum: int = 1, *, none_ok: bool = False) -> None:
-    """``value`` is an integer (not a bool) >= ``minimum`` (or None, with ``none_ok``)."""
+def check_int(
+    name: str,
+    value: Any,
+    minimum: int = 1,
+    *,
+    none_ok: bool = False,
+    maximum: int | None = None,
+) -> None:
+    """``value`` is an integer (not a bool) >= ``minimum`` (or None, with ``none_ok``).
+
+    With ``maximum``, it must also be at most that.
+    """
     if value is None and none_ok:
         return
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
         raise invalid(name, value, f"it must be an integer >= {minimum}")
+    if maximum is not None and int(value) > maximum:
+        raise invalid(name, value, f"it must be an integer in [{minimum}, {maximum:,}]")
 
 
 def check_number(
@@ -52,6 +64,28 @@ def check_number(
         raise invalid(name, value, f"it must be {'>' if above else '>='} {minimum:g}")
     if maximum is not None and value > maximum:
         raise invalid(name, value, f"it must be <= {maximum:g}")
+
+
+def plain_number(value: Any) -> Any:
+    """A numpy scalar as the Python int or float it holds (anything else unchanged).
+
+    A config then holds the same values whether they came from Python or numpy.
+    """
+    if type(value) in (bool, int, float):  # np.float64 is a float subclass: converted below
+        return value
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value)
+    return value
+
+
+def normalize_numbers(config: Any) -> None:
+    """Replace every numpy scalar field of a frozen dataclass by its Python value."""
+    for name, value in vars(config).items():
+        plain = plain_number(value)
+        if plain is not value:
+            object.__setattr__(config, name, plain)
 
 
 def check_bool(name: str, value: Any, *, error: type[Exception] = ValueError) -> None:

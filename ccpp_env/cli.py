@@ -91,7 +91,7 @@ def run_command(args: argparse.Namespace) -> int:
         except (ValueError, SyntaxError):
             map_options[name] = text
     result = run_trial(
-        args.map or "b",
+        args.map,
         ticks=args.ticks,
         seed=args.seed,
         warmup=default_warmup(args.ticks) if args.warmup is None else args.warmup,

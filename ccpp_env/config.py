@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ccpp_env.checks import check_bool, check_choice, check_int, check_number
+from ccpp_env.checks import check_bool, check_choice, check_int, check_number, normalize_numbers
 from ccpp_env.planning.codes import Controller, PathRule
 from ccpp_env.planning.fleet import PlanParams
 
@@ -170,6 +170,7 @@ class ModelConfig:
     most a tenth of a full battery's moves)."""
 
     def __post_init__(self) -> None:
+        normalize_numbers(self)  # np.float32(2700) is 2700.0, np.int64(3) is 3
         for name, allowed in CHOICES.items():
             check_choice(name, getattr(self, name), allowed)
         integers = ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l", "t_check")

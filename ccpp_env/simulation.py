@@ -46,6 +46,7 @@ def build_static(
         controller: a ``Controller`` other than the config's strategy (the env's modes).
         sequential: plan robots that await a choice one at a time (see ``plan_fleet``).
     """
+    check_sizes(graph, config)
     params = config.plan_params(d_req)._replace(sequential=sequential)
     if controller is not None:  # the caller decides: Return checks asked, no scripted saving
         params = params._replace(controller=int(controller), use_return=True, use_wait=False,
@@ -66,6 +67,44 @@ def build_static(
             )
         routes = plan.routes
     return Static(graph, build_class_rows(graph), params, battery, routes)
+
+
+#: The most robot-node pairs an episode holds (each robot's visited nodes: 5 bytes a pair).
+MAX_ROBOT_NODES = 400_000_000
+
+
+def check_sizes(graph: Graph, config: ModelConfig) -> None:
+    """Refuse a fleet too large for the map's memory, and warn of floor no robot can clean.
+
+    Raises:
+        ValueError: if n_agents x nodes exceeds ``MAX_ROBOT_NODES``, or a move costs more than
+            a full battery (b_cons > b_max).
+    """
+    n, m = config.n_agents, graph.p.shape[0]
+    if n * m > MAX_ROBOT_NODES:
+        raise ValueError(
+            f"n_agents={n:,} is not valid on a map of {m:,} nodes: each robot keeps the nodes "
+            f"it has visited ({5 * n * m / 2**30:,.1f} GiB for the fleet); at most "
+            f"{MAX_ROBOT_NODES // m:,} robots on this map"
+        )
+    if config.b_cons > config.b_max:
+        raise ValueError(
+            f"b_cons={config.b_cons} is not valid with b_max={config.b_max}: a single move "
+            "would cost more than a full battery, so no robot could ever leave the base"
+        )
+    reach = config.b_max / (2 * config.b_cons)  # out and back on one charge
+    if graph.open_grid:
+        home = np.abs(graph.rc - graph.rc[graph.base]).sum(axis=1)
+    else:
+        home = np.asarray(graph.dist[graph.base])
+    beyond = int(((home > reach) & (graph.p > 0)).sum())
+    if beyond:
+        warnings.warn(
+            f"{beyond} dirty nodes lie beyond half a battery's range from the base "
+            f"(d(v, base) > b_max / (2 b_cons) = {reach:g}): no robot can clean them and "
+            "their dirt counts in D",
+            stacklevel=3,
+        )
 
 
 def initial_batteries(config: ModelConfig) -> np.ndarray:

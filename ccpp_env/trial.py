@@ -172,8 +172,12 @@ class TrialResult:
         return "\n".join(lines)
 
 
+#: The most windows a trial keeps (D and C, 16 bytes each: 0.8 GB).
+MAX_WINDOWS = 50_000_000
+
+
 def run_trial(
-    map_name: str | GridMap | None = "b",
+    map_name: str | GridMap | None = None,
     strategy: str = "amtds-esc",
     regime: str = "usual",
     ticks: int = 500_000,
@@ -192,7 +196,7 @@ def run_trial(
 
     Args:
         map_name: paper map ``a``, ``b``, ``c`` or ``d``, or a ``GridMap`` (e.g. from
-            ``parse_map``); ignored when ``map_str`` is given.
+            ``parse_map``); None (default) is map ``b``, or ``map_str`` when that is given.
         strategy: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``.
         regime: ``usual``, ``return``, ``wait`` or ``both``.
         ticks: ticks to simulate (> 0).
@@ -225,11 +229,24 @@ def run_trial(
     config = ModelConfig.from_options(
         strategy=strategy, regime=regime, n_agents=n_agents, **options
     )
+    if config.return_mode == "dock" and config.regime != "return":
+        raise ValueError(
+            f"return_mode='dock' is not valid with regime={config.regime!r}: it says what a "
+            "Return does, and only regime='return' has a choice ('both' always docks)"
+        )
     grid_map = resolve_map(map_name, map_str, map_options, legend)
+    windows = math.ceil(ticks / config.window)
+    if windows > MAX_WINDOWS:
+        raise ValueError(
+            f"ticks={ticks:,} is not valid with window={config.window}: the trial would keep "
+            f"{windows:,} windows of D and C ({16 * windows / 2**30:,.1f} GiB); at most "
+            f"{MAX_WINDOWS:,} (ticks <= {MAX_WINDOWS * config.window:,}): use a longer window "
+            "or split the run"
+        )
     checks = 0
     if record_checks:  # at most one test per agent every min(T_wait, T_check) ticks
         checks = n_agents * (ticks // min(config.t_wait, config.t_check) + 2)
-    sim = Simulation(grid_map, config, seed, math.ceil(ticks / config.window), checks)
+    sim = Simulation(grid_map, config, seed, windows, checks)
     sim.run(0)  # compiles (or loads) the core first, so ``seconds`` is simulation time only
     start = time.perf_counter()
     if progress:

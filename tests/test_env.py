@@ -132,6 +132,7 @@ def test_pickled_env_continues_identically():
     assert same(env.step(actions), clone.step(actions))
 
 
+@pytest.mark.filterwarnings("ignore:.*beyond half a battery")  # a battery of 3 moves
 def test_illegal_actions_are_played_as_stay_and_moves_never_strand():
     # A corridor, base at the west end, battery for 3 moves.
     env = ccpp_env.parallel_env(map_str="B....", n_agents=1, b_max=9.0, max_cycles=50)
@@ -146,10 +147,12 @@ def test_illegal_actions_are_played_as_stay_and_moves_never_strand():
     _, _, _, _, infos = env.step({"robot_0": int(Action.EAST)})
     agent = env.world.agents[0]
     assert agent.position == 1 and agent.battery == 6.0 and not infos["robot_0"]["forced_return"]
-    env.step({"robot_0": 99})  # out of range: STAY
+    with pytest.raises(ValueError, match=r"actions\['robot_0'\]=99 is not valid"):
+        env.step({"robot_0": 99})  # out of range: refused, not played
     assert env.world.agents[0].position == 1
 
 
+@pytest.mark.filterwarnings("ignore:.*beyond half a battery")  # a battery of 3 moves
 def test_forced_return_takes_the_robot_home_and_charges_it():
     env = ccpp_env.parallel_env(map_str="B....", n_agents=1, b_max=12.0, max_cycles=50)
     env.reset(seed=0)

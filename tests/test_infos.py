@@ -91,3 +91,26 @@ def test_step_after_the_end_returns_empty_dicts_and_before_reset_raises(mode):
     assert env.tick == tick  # nothing was played
     env.reset(seed=0)
     assert env.agents == env.possible_agents
+
+
+@pytest.mark.parametrize(
+    ("action", "error", "match"),
+    [
+        (1.7, TypeError, "an action is an integer"),
+        ("2", TypeError, "an action is an integer"),
+        (True, TypeError, "an action is an integer"),
+        (np.float64(2.0), TypeError, "an action is an integer"),
+        (7, ValueError, r"in \[0, 6\]"),
+        (-1, ValueError, r"in \[0, 6\]"),
+    ],
+)
+def test_an_action_that_is_not_a_legal_integer_is_refused(action, error, match):
+    env = ccpp_env.parallel_env(map_str=WALLED, n_agents=2, max_cycles=5, b_max=90.0)
+    env.reset(seed=0)
+    with pytest.raises(error, match=match):
+        env.step({"robot_0": action, "robot_1": 0})
+    with pytest.raises(ValueError, match="unknown agent 'robot_7'"):
+        env.step({"robot_7": 0})
+    env.step({"robot_0": np.int64(1), "robot_1": np.array(0)})  # numpy integers are integers
+    env.step({})  # a missing agent stays (action 0)
+    assert env.tick == 2

@@ -194,11 +194,42 @@ def test_pure_python_path_gives_the_same_run_as_the_compiled_core():
         ({"map_str": "#B.#\n#..\n####"}, "row 2"),
         ({"map_str": "B.q"}, "column 3"),
         ({"map_str": "B..", "regime": "wait"}, "d_req"),
+        ({"ticks": 10**12}, r"ticks=1,000,000,000,000 is not valid.*149.0 GiB"),
+        ({"map_name": "d", "n_agents": 10**6}, r"n_agents=1,000,000 is not valid.*at most 39,211"),
+        ({"b_cons": 3000.0}, "b_cons=3000.0 is not valid with b_max=2700.0"),
+        ({"map_name": "d", "map_str": "B.."}, "map_name='d' and map_str were both given"),
+        ({"return_mode": "dock"}, "return_mode='dock' is not valid with regime='usual'"),
+        ({"map_str": "B.\f.."}, r"unknown symbol '\\x0c' at row 1, column 3"),
     ],
 )
 def test_bad_input_raises_value_error_naming_it(kwargs, match):
     with pytest.raises(ValueError, match=match):
         ccpp_env.run_trial(**{"ticks": 10, **kwargs})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"map_str": 5}, "map_str=5 is not valid; give the ASCII map as a str"),
+        ({"map_str": b"B.."}, "map_str=b'B..' is not valid"),
+        ({"map_options": "share=0.5"}, "map_options='share=0.5' is not valid"),
+    ],
+)
+def test_input_of_the_wrong_type_raises_type_error_naming_it(kwargs, match):
+    with pytest.raises(TypeError, match=match):
+        ccpp_env.run_trial(**{"ticks": 10, **kwargs})
+
+
+def test_floor_beyond_half_a_battery_is_warned_of():
+    # b_max = 2 b_cons: a robot can go one node out and back, so 4 of the 5 nodes are lost
+    with pytest.warns(UserWarning, match="4 dirty nodes lie beyond half a battery's range"):
+        ccpp_env.run_trial(map_str="B.....", ticks=10, b_max=6.0)
+
+
+def test_numpy_numbers_are_plain_numbers_in_the_config():
+    config = ModelConfig(b_max=np.float32(2700), n_agents=np.int64(3), epsilon=np.float64(0.05))
+    assert (type(config.b_max), type(config.n_agents), type(config.epsilon)) == (float, int, float)
+    assert config == ModelConfig(b_max=2700.0, n_agents=3, epsilon=0.05)
 
 
 def test_unknown_option_raises_type_error_listing_the_valid_ones():

@@ -11,13 +11,15 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ccpp_env.checks import check_bool, check_choice, check_int, check_number
+from ccpp_env.checks import check_bool, check_choice, check_int, check_number, normalize_numbers
 from ccpp_env.config import PAPER_STRATEGIES, ModelConfig
 
 ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")
 REWARDS = ("paper", "dirt", "dirt_energy", "constrained")
 STARTS = ("paper", "staggered", "warm")
+#: The longest episode in ticks: the compiled core counts ticks in 64-bit integers.
+MAX_TICKS = 2**62
 #: Keyword arguments that say which map to play (``ccpp_env.maps.resolve_map``).
 MAP_ARGUMENTS = ("map_name", "map_str", "map_options", "legend")
 
@@ -67,14 +69,18 @@ class EnvConfig:
     changes, so off by default (clients that stack infos need fixed shapes)."""
 
     def __post_init__(self) -> None:
+        normalize_numbers(self)
         check_choice("action_mode", self.action_mode, ACTION_MODES)
         check_choice("reward", self.reward, REWARDS)
         check_choice("render_mode", self.render_mode, RENDER_MODES, none_ok=True)
         check_choice("start", self.start, STARTS)
         check_choice("warm_fleet", self.warm_fleet, PAPER_STRATEGIES)
-        for name in ("max_cycles", "obs_radius", "coarse_size", "warm_ticks"):
+        for name in ("max_cycles", "coarse_size", "warm_ticks"):
             check_int(name, getattr(self, name))
-        check_int("max_ticks", self.max_ticks, none_ok=True)
+        # (2 r + 1)^2 cells per robot and step: r = 100 is 40,401 floats a robot
+        check_int("obs_radius", self.obs_radius, maximum=100)
+        check_int("coarse_size", self.coarse_size, maximum=256)
+        check_int("max_ticks", self.max_ticks, none_ok=True, maximum=MAX_TICKS)
         if self.max_ticks is not None and self.action_mode == "move":
             raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
         for name in ("energy_weight", "requirement_penalty"):

@@ -235,6 +235,7 @@ class CCPPEnv(ParallelEnv):
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
         self._capacity = math.ceil(window_ticks / self.config.window) + 1
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_agents)]
+        self._agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         self._obs_size = observation_size(s.obs_radius, s.coarse_size)
         self._rng: np.random.Generator | None = None
@@ -280,7 +281,9 @@ class CCPPEnv(ParallelEnv):
         """Start an episode; ``seed`` reseeds the env's random generators.
 
         The simulation draws from ``default_rng(seed)``, as ``run_trial`` does; observations
-        (the sample of eq. 9) from a generator spawned from the same seed.
+        (the sample of eq. 9) from a generator spawned from the same seed. The env takes no
+        ``options``: every setting is an argument of ``parallel_env``, and options given here
+        are ignored (PettingZoo's API test passes some, and expects them to be accepted).
         """
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
@@ -313,18 +316,22 @@ class CCPPEnv(ParallelEnv):
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Play one tick (move mode) or up to the next decision (strategy mode).
 
-        Agents missing from ``actions``, and actions out of range, count as action 0. After
-        the episode has ended (``agents`` is empty) a step plays nothing and returns five
-        empty dicts, as PettingZoo's parallel wrappers do; call ``reset`` to play on.
+        An agent missing from ``actions`` takes action 0 (``STAY`` in move mode, ``NOOP`` in
+        strategy mode: what a robot does when nobody tells it anything). After the episode has
+        ended (``agents`` is empty) a step plays nothing and returns five empty dicts, as
+        PettingZoo's parallel wrappers do; call ``reset`` to play on.
 
         Raises:
             RuntimeError: before the first ``reset``.
+            ValueError: for an unknown agent, or an action out of range.
+            TypeError: for an action that is not an integer (1.7, "2", True).
         """
         if self._batch is None or self._copy is None:
             raise RuntimeError("step() before reset(): call reset() first")
         if not self.agents:
             return {}, {}, {}, {}, {}
         agents = self.possible_agents
+        self._check_actions(actions)
         chosen = np.fromiter(map(actions.get, agents, itertools.repeat(0)), np.int64, len(agents))
         played = self._batch.step(chosen[None])
         reward, truncated, info = self.conclude_step(played[0])
@@ -335,6 +342,30 @@ class CCPPEnv(ParallelEnv):
             dict.fromkeys(agents, truncated),
             dict(zip(agents, info, strict=True)),
         )
+
+    def _check_actions(self, actions: dict[str, Any]) -> None:
+        if not isinstance(actions, dict):
+            raise TypeError(f"actions={actions!r} is not valid; give a dict agent -> action")
+        known = self._agent_index
+        n_actions = self.n_actions
+        for agent, action in actions.items():
+            if agent not in known:
+                raise ValueError(
+                    f"actions has an unknown agent {agent!r}; the agents are robot_0 .. "
+                    f"robot_{len(known) - 1}"
+                )
+            if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+                if not (isinstance(action, np.ndarray) and action.shape == ()
+                        and np.issubdtype(action.dtype, np.integer)):  # fmt: skip
+                    raise TypeError(
+                        f"actions[{agent!r}]={action!r} is not valid; an action is an integer "
+                        f"in [0, {n_actions - 1}]"
+                    )
+            if not 0 <= int(action) < n_actions:
+                raise ValueError(
+                    f"actions[{agent!r}]={action!r} is not valid; an action is an integer in "
+                    f"[0, {n_actions - 1}]"
+                )
 
     def reward_params(self) -> RewardParams:
         """The weights of the configured reward (see Rewards).

@@ -293,7 +293,11 @@ def parse_map(
     Raises:
         ValueError: On any malformed input; positions are given as 1-based row and column.
     """
-    lines = text.splitlines()
+    if not isinstance(text, str):
+        raise TypeError(f"text={text!r} is not valid; give the ASCII map as a str")
+    # Rows end at a line feed (or CR LF) only: a form feed, a vertical tab or U+2028 inside a
+    # row is an unknown symbol, not a row break as str.splitlines() would make it.
+    lines = text.replace("\r\n", "\n").split("\n")
     header: dict[str, str] = {}
     if SEPARATOR in (line.rstrip() for line in lines):
         cut = [line.rstrip() for line in lines].index(SEPARATOR)

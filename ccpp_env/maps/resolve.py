@@ -10,7 +10,7 @@ from ccpp_env.maps.layouts import get_map
 
 
 def resolve_map(
-    map_name: str | GridMap | None = "b",
+    map_name: str | GridMap | None = None,
     map_str: str | None = None,
     map_options: Mapping[str, Any] | None = None,
     legend: Mapping[str, float] | None = None,
@@ -18,9 +18,25 @@ def resolve_map(
     """The map to play.
 
     The ASCII ``map_str`` (read with ``legend``) if given, else ``map_name``: a paper map name
-    (``a``..``d``, built with ``map_options``) or a GridMap.
+    (``a``..``d``, built with ``map_options``) or a GridMap; neither: map ``b``.
+
+    Raises:
+        ValueError: for both a ``map_name`` and a ``map_str``, or options of another kind of map.
+        TypeError: for a ``map_str`` that is not a str, or ``map_options`` not a mapping.
     """
+    if map_options is not None and not isinstance(map_options, Mapping):
+        raise TypeError(
+            f"map_options={map_options!r} is not valid; give a dict of layout options, "
+            "e.g. {'share': 0.5}"
+        )
     if map_str is not None:
+        if not isinstance(map_str, str):
+            raise TypeError(
+                f"map_str={map_str!r} is not valid; give the ASCII map as a str "
+                "(decode bytes first)"
+            )
+        if map_name is not None:
+            raise ValueError(f"map_name={map_name!r} and map_str were both given; give one of them")
         if map_options:
             raise ValueError("map_options apply to the paper maps, not to map_str")
         return parse_map(map_str, legend=legend)
@@ -30,6 +46,4 @@ def resolve_map(
         if map_options:
             raise ValueError("map_options apply to the paper maps, not to a GridMap")
         return map_name
-    if map_name is None:
-        raise ValueError("map_name=None: give a map name (a, b, c, d), a GridMap or map_str")
-    return get_map(map_name, **dict(map_options or {}))
+    return get_map("b" if map_name is None else map_name, **dict(map_options or {}))
