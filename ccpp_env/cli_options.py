@@ -149,13 +149,32 @@ def model_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """Seeds on the command line: ``0-4`` or ``0,3,7``."""
+    """Seeds on the command line: ``0-4`` (both ends included), ``0,3,7`` or one seed ``3``."""
     try:
-        if "-" in text:
+        if "-" in text.strip()[1:]:
             low, high = (int(part) for part in text.split("-", 1))
-            return list(range(low, high + 1))
-        return [int(part) for part in text.split(",")]
+            if low > high:
+                raise argparse.ArgumentTypeError(
+                    f"seeds {text!r} are not valid: the first seed must not exceed the last"
+                )
+            seeds = list(range(low, high + 1))
+        else:
+            seeds = [int(part) for part in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected seeds as FIRST-LAST or a,b,c, got {text!r}"
+            f"seeds {text!r} are not valid; give FIRST-LAST, a,b,c or one seed"
         ) from None
+    if any(seed < 0 for seed in seeds):
+        raise argparse.ArgumentTypeError(f"seeds {text!r} are not valid; seeds are >= 0")
+    return seeds
+
+
+def positive_count(text: str) -> int:
+    """A count of at least 1 on the command line (``--seeds N`` of ``ccpp sweep``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not valid; give a whole number >= 1")
+    return value

@@ -164,6 +164,54 @@ def test_bad_input_exits_2_with_a_message_naming_the_parameter(capsys, map_file,
     assert "Traceback" not in captured.err
 
 
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["report", "--db", "{tmp}/typo/results.sqlite", "--out", "{tmp}/out"],
+            "there is no such file",
+        ),
+        (
+            ["report", "--db", "{tmp}/garbage.sqlite", "--out", "{tmp}/out"],
+            "cannot be used as an SQLite results file",
+        ),
+        (
+            [
+                "sweep",
+                "--maps",
+                "d",
+                "--db",
+                "{tmp}/garbage.sqlite",
+                "--seeds",
+                "1",
+                "--ticks",
+                "10",
+            ],
+            "cannot be used as an SQLite results file",
+        ),
+        (["sweep", "--maps", "d", "--seeds", "-1", "--db", "{tmp}/r.sqlite"], "--seeds"),
+        (
+            ["sweep", "--maps", "d", "--option", "n_agents=3", "--db", "{tmp}/r.sqlite"],
+            "the grid sets n_agents with --agents",
+        ),
+        (
+            ["evaluate", "--policy", "pgs", "--seeds", "5-2"],
+            "the first seed must not exceed the last",
+        ),
+        (["evaluate", "--policy", "pgs", "--seeds=-3"], "seeds are >= 0"),
+    ],
+)
+def test_bad_files_and_seeds_exit_2_with_a_message_and_create_nothing(capsys, tmp_path, argv,
+                                                                      message):  # fmt: skip
+    (tmp_path / "garbage.sqlite").write_bytes(b"not a database at all")
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "typo").exists() and not (tmp_path / "out").exists()
+    assert (tmp_path / "garbage.sqlite").read_bytes() == b"not a database at all"
+
+
 def test_a_bad_map_file_exits_2(capsys, tmp_path):
     path = tmp_path / "bad.txt"
     path.write_text("#####\n#...#\n#####\n", encoding="utf-8")

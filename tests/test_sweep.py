@@ -138,10 +138,14 @@ def test_report_renders_figures_and_tables_from_a_small_database(tmp_path):
     summary = (out / "summary.md").read_text()
     assert "| d | pgs | usual | charge | 2 |" in summary
     assert summary.startswith("Means over seeds (+- standard error) after a burn-in of 300 ticks")
-    with pytest.raises(ValueError, match="holds no trials"):
-        from ccpp_env.sweep.report import report
+    from ccpp_env.sweep.report import report
 
+    ResultStore(tmp_path / "empty.sqlite").close()  # a results file with no trials yet
+    with pytest.raises(ValueError, match="holds no trials"):
         report(tmp_path / "empty.sqlite", out)
+    with pytest.raises(ValueError, match="there is no such file"):
+        report(tmp_path / "missing.sqlite", out)
+    assert not (tmp_path / "missing.sqlite").exists()
 
 
 def test_ray_backend_gives_the_numbers_of_the_local_backend(tmp_path):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ccpp_env.cli_options import UsageError, model_option_specs, split_assignment
+from ccpp_env.cli_options import UsageError, model_option_specs, positive_count, split_assignment
 from ccpp_env.sweep.runner import BACKENDS, run_sweep
 from ccpp_env.sweep.spec import expand_grid
 
@@ -18,6 +18,9 @@ def _options(items: list[str]) -> dict[str, list[Any]]:
         name, text = split_assignment(item, "--option")
         if name not in specs:
             raise UsageError(f"--option {name}: unknown model option")
+        if name in ("n_agents", "strategy", "regime"):
+            flag = {"n_agents": "--agents", "strategy": "--strategies", "regime": "--regimes"}
+            raise UsageError(f"--option {name}: the grid sets {name} with {flag[name]}")
         try:
             options[name] = [specs[name].parse(value) for value in text.split(",")]
         except argparse.ArgumentTypeError as error:
@@ -38,7 +41,8 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--return-modes", default="charge", help="for regime return: charge, dock or both"
     )
-    parser.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default: 5)")
+    parser.add_argument("--seeds", type=positive_count, default=5,
+                        help="seeds 0..N-1 (default: 5)")  # fmt: skip
     parser.add_argument("--ticks", type=int, default=500_000, help="ticks per trial")
     parser.add_argument("--agents", default="20", help="comma-separated numbers of agents")
     parser.add_argument(

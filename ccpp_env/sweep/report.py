@@ -222,11 +222,11 @@ def _markdown(
 
 def report(db: str | Path, out: str | Path) -> list[Path]:
     """Write the figures and tables of the results in ``db`` into the folder ``out``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    with ResultStore(db) as store:
+    with ResultStore(db, create=False) as store:  # a report reads; a typo makes nothing
         if store.count() == 0:
             raise ValueError(f"db={str(db)!r} holds no trials: run a sweep first")
         rows = list(store.rows())
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     table = summarize(rows)
     return write_tables(table, out) + write_figures(rows, out)

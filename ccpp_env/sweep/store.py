@@ -57,16 +57,28 @@ class ResultStore:
     ``insert`` and ``select`` (``baselines.scores.ScoreStore`` keeps policy scores there).
 
     Args:
-        path: the database file (created if missing).
+        path: the database file (created if missing, unless ``create`` is False).
         timeout: seconds to wait for another writer's lock.
+        create: whether a missing file is created (False: a ``ValueError``, for readers).
+
+    Raises:
+        ValueError: for a file that is not an SQLite database (or cannot be opened).
     """
 
-    def __init__(self, path: str | Path, timeout: float = 60.0) -> None:
+    def __init__(self, path: str | Path, timeout: float = 60.0, *, create: bool = True) -> None:
         self.path = Path(path)
-        self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.execute(SCHEMA)
+        if not create and not self.path.is_file():
+            raise ValueError(f"db={str(self.path)!r} is not valid: there is no such file")
+        try:
+            self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=NORMAL")
+            self._db.execute(SCHEMA)
+        except sqlite3.DatabaseError as error:  # not a database, truncated, locked, read-only
+            raise ValueError(
+                f"db={str(self.path)!r} is not valid: it cannot be used as an SQLite results "
+                f"file ({error})"
+            ) from None
 
     def close(self) -> None:
         """Close the connection."""
