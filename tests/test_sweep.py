@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import signal
 import sqlite3
@@ -195,3 +196,39 @@ def test_the_report_labels_both_as_docking_and_states_c_ref_for_the_fleet(tmp_pa
         (row,) = summarize(store.rows())
     assert (row["regime"], row["return_mode"]) == ("both", "dock")
     assert row["c_reference"] == 5 * 3 / 4 and row["warmup"] == 100
+
+
+def _watched_child(parent: int) -> None:
+    from ccpp_env.sweep.runner import watch_parent
+
+    watch_parent(parent, every=0.05)
+    time.sleep(30)  # the watchdog ends it long before
+
+
+def test_a_worker_ends_once_its_parent_is_gone():
+    # The watchdog of the sweep's workers: a process told that its parent is another pid
+    # (as after the parent was killed and the worker re-parented) ends within moments.
+    context = multiprocessing.get_context("spawn")
+    child = context.Process(target=_watched_child, args=(os.getpid() + 10**6,))
+    started = time.monotonic()
+    child.start()
+    child.join(20)
+    assert child.exitcode == 1 and time.monotonic() - started < 15
+    # And with its real parent alive it keeps running.
+    alive = context.Process(target=_watched_child, args=(os.getpid(),))
+    alive.start()
+    time.sleep(1.5)
+    assert alive.is_alive()
+    alive.terminate()
+    alive.join()
+
+
+def test_stored_trials_of_other_code_count_as_done_with_a_warning(tmp_path):
+    db = tmp_path / "results.sqlite"
+    specs = expand_grid("d", "pgs", "usual", seeds=2, ticks=200)
+    run_sweep(specs, db, workers=1)
+    with sqlite3.connect(db) as connection:
+        connection.execute("UPDATE trials SET code_version = '0.0.1+old' WHERE seed = 0")
+    with pytest.warns(UserWarning, match="1 of the trials already in .* were run by other code"):
+        summary = run_sweep(specs, db, workers=1)
+    assert (summary.already_stored, summary.ran) == (2, 0)

@@ -4,12 +4,13 @@
 every division and modulo: their exception paths keep numba from pruning reference-count
 updates of the state arrays. The configs validate every divisor on construction, so no check
 is lost that could fire. ``cache=True`` stores compiled code (under ``~/.cache/ccpp_env/``, see
-``_source_digest``), so only the first run after a change compiles. ``borrow`` removes the
+``source_digest``), so only the first run after a change compiles. ``borrow`` removes the
 reference counting of the state arrays inside a compiled entry point (see its docstring).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from collections.abc import Iterable
@@ -25,7 +26,8 @@ from numba.extending import intrinsic, overload
 T = TypeVar("T")
 
 
-def _source_digest() -> str:
+@functools.lru_cache(maxsize=1)
+def source_digest() -> str:
     """A hash of every source file of the package.
 
     numba keys a cached function on its own file only, so a change in a function it calls
@@ -42,7 +44,7 @@ def _source_digest() -> str:
 
 if not os.environ.get("NUMBA_CACHE_DIR"):  # a user's choice wins
     _cache_home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    _cache_dir = _cache_home / "ccpp_env" / f"numba-{_source_digest()}"
+    _cache_dir = _cache_home / "ccpp_env" / f"numba-{source_digest()}"
     numba.config.CACHE_DIR = str(_cache_dir)  # type: ignore[attr-defined]  # set at import
 
 #: Decorator for a compiled function of the core or the planners.

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import multiprocessing
+import os
+import threading
+import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -12,7 +16,7 @@ from typing import Any, TypeVar
 import ccpp_env
 from ccpp_env.checks import check_choice, check_int
 from ccpp_env.sweep.spec import TrialSpec
-from ccpp_env.sweep.store import ResultStore
+from ccpp_env.sweep.store import ResultStore, code_version
 from ccpp_env.trial import TrialResult
 
 BACKENDS = ("local", "ray")
@@ -56,7 +60,10 @@ def run_sweep(
 
     Returns:
         The counts of the sweep. Interrupted, it keeps every finished trial; rerun the same
-        sweep to run only what is missing.
+        sweep to run only what is missing. A trial's key is the trial itself, not the code
+        that ran it: a stored trial of other code counts as done, with a warning. Two sweeps
+        on one file do not share their work: each runs every trial missing when it starts
+        (a trial stored twice keeps the first row).
     """
     check_choice("backend", backend, BACKENDS)
     check_int("workers", workers)
@@ -64,6 +71,14 @@ def run_sweep(
     with ResultStore(db) as store:
         done = store.done_keys()
         todo = [spec for spec in unique if spec.key not in done]
+        stale = store.other_code({spec.key for spec in unique} & done)
+        if stale:
+            warnings.warn(
+                f"{stale} of the trials already in {db} were run by other code (another "
+                f"version or changed sources than {code_version()}); they count as done and are "
+                "not run again: use a new db (or delete them) to rerun them",
+                stacklevel=2,
+            )
         bar = _progress(len(todo)) if progress else None
         try:
             run_tasks(run_spec, todo, store.add, workers=workers, backend=backend, bar=bar,
@@ -104,12 +119,28 @@ def run_tasks(
         _run_in_processes(function, items, on_result, workers, bar)
 
 
+def watch_parent(parent: int, every: float = 1.0) -> None:
+    """In a worker: end the process once ``parent`` is gone (killed, even with kill -9).
+
+    A worker whose parent died would otherwise finish its queue for no one. A daemon thread
+    checks every ``every`` seconds whether the process's parent is still ``parent``.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(every)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="ccpp-watch-parent", daemon=True).start()
+
+
 def _run_in_processes(
     function: Callable[[T], R], items: Sequence[T], on_result: Callable[[T, R], Any],
     workers: int, bar: Any,
 ) -> None:  # fmt: skip
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    parent = (os.getpid(),)  # each worker ends when this process is gone
+    with ProcessPoolExecutor(workers, context, watch_parent, parent) as pool:
         pending: dict[Future[R], T] = {}
         queue = iter(items)
         try:

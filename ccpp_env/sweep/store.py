@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 import ccpp_env
+from ccpp_env.core.jit import source_digest
 from ccpp_env.sweep.spec import TrialSpec
 from ccpp_env.trial import TrialResult
 
@@ -48,6 +49,11 @@ CREATE TABLE IF NOT EXISTS trials (
     finished_at REAL NOT NULL
 )
 """
+
+
+def code_version() -> str:
+    """The package's version and a hash of its sources (the numba cache's): what ran a trial."""
+    return f"{ccpp_env.__version__}+{source_digest()}"
 
 
 class ResultStore:
@@ -94,12 +100,17 @@ class ResultStore:
         """Keys of the trials already stored."""
         return {key for (key,) in self._db.execute("SELECT key FROM trials")}
 
+    def other_code(self, keys: set[str]) -> int:
+        """How many of the stored trials ``keys`` were run by other code than this one."""
+        rows = self._db.execute("SELECT key, code_version FROM trials").fetchall()
+        return sum(1 for key, version in rows if key in keys and version != code_version())
+
     def add(self, spec: TrialSpec, result: TrialResult) -> bool:
         """Store one finished trial in one transaction; False if it was there already."""
         row = (
             spec.key, spec.map_name, spec.strategy, spec.regime, spec.return_mode, spec.seed,
             spec.n_agents, spec.ticks, json.dumps(spec.as_dict(), sort_keys=True),
-            ccpp_env.__version__, result.D_mean, result.C_mean, result.d_req,
+            code_version(), result.D_mean, result.C_mean, result.d_req,
             result.dirt_arrived, result.dirt_vacuumed, result.dirt_remaining, result.energy,
             json.dumps(dict(result.selections)), json.dumps(dict(result.actions)),
             result.seconds, result.config.window,
