@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import ccpp_env
 from ccpp_env.cli_args import parse_args
+from ccpp_env.core.jit import announce_compilation
 from ccpp_env.trial import default_warmup, mean_se
 
 
@@ -47,6 +48,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run the benchmark and print its table."""
     args = parse_args(Args, argv, description=__doc__ or "")
     warmup = default_warmup(args.ticks) if args.warmup < 0 else args.warmup
+    compiling = announce_compilation()
     start = time.perf_counter()
     print(
         f"map {args.map}, {args.agents} agents, {args.ticks} ticks x {args.seeds} seeds per cell;"
@@ -82,7 +84,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                 f"{strategy:<10} {regime:<7} {d:>9.1f} {d_se:>7.1f} {d / d_req:>8.3f} {met:>5.2f}"
                 f" {c:>7.2f} {c_se:>6.2f} {saving:>7.1%}"
             )
-    print(f"done in {time.perf_counter() - start:.1f} s (first call includes compilation)")
+    note = " (the first run compiled the core)" if compiling else ""
+    print(f"done in {time.perf_counter() - start:.1f} s{note}")
 
 
 if __name__ == "__main__":

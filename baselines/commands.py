@@ -41,11 +41,26 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --seeds: runs side by side (default: 2)")  # fmt: skip
     parser.add_argument("--backend", choices=("local", "ray"), default="local",
                         help="with --seeds: worker processes here, or Ray tasks")  # fmt: skip
-    add_dataclass_arguments(parser, Recipe, unset=True, skip=("env",))
-    add_dataclass_arguments(
-        parser, EnvConfig, unset=True, only=RECIPE_ENV_FIELDS,
-        defaults=dataclasses.asdict(RECIPE_ENV),
-    )  # fmt: skip
+    from baselines.recipes import default_recipe
+
+    # Each action mode has its own recipe: show both defaults where they differ.
+    move, strategy = default_recipe("move"), default_recipe("strategy")
+    recipe_defaults = _mode_defaults(dataclasses.asdict(move), dataclasses.asdict(strategy))
+    env_defaults = _mode_defaults(dataclasses.asdict(move.env), dataclasses.asdict(strategy.env))
+    env_defaults["action_mode"] = "move"
+    add_dataclass_arguments(parser, Recipe, unset=True, skip=("env",), defaults=recipe_defaults)
+    env_defaults = {**dataclasses.asdict(RECIPE_ENV), **env_defaults}
+    add_dataclass_arguments(parser, EnvConfig, unset=True, only=RECIPE_ENV_FIELDS,
+                            defaults=env_defaults)  # fmt: skip
+
+
+def _mode_defaults(move: dict[str, Any], strategy: dict[str, Any]) -> dict[str, Any]:
+    """Each field's default, as ``move X, strategy Y`` where the two recipes differ."""
+    return {
+        name: value if strategy[name] == value else f"move {value}, strategy {strategy[name]}"
+        for name, value in move.items()
+        if name != "env"
+    }
 
 
 def train_from_args(args: argparse.Namespace) -> Path:

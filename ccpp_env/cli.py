@@ -29,6 +29,7 @@ from ccpp_env.cli_options import (
     model_options,
     split_assignment,
 )
+from ccpp_env.core.jit import announce_compilation
 from ccpp_env.diagnostics import add_diagnose
 from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import MAP_NAMES
@@ -165,11 +166,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The commands that run the simulation core (a first run compiles it).
+SIMULATING = frozenset({"run", "sweep", "evaluate", "train", "diagnose"})
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``ccpp`` command line; return the exit code (2 for a bad command line)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        if getattr(args, "command", None) in SIMULATING:
+            announce_compilation()
         return int(args.handler(args))
     except SystemExit as exit_:  # argparse: --help (0) or a usage error (2, already printed)
         return exit_.code if isinstance(exit_.code, int) else 2

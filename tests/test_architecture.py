@@ -30,7 +30,8 @@ def imports_of(path: Path) -> set[str]:
 def allowed(name: str, prefixes: set[str]) -> bool:
     stdlib = name.split(".")[0] in {"__future__", "typing", "enum", "collections", "hashlib",
                                     "os", "pathlib", "math", "numbers", "dataclasses",
-                                    "argparse", "ast", "inspect", "textwrap"}  # fmt: skip
+                                    "argparse", "ast", "inspect", "textwrap", "functools",
+                                    "sys"}  # fmt: skip
     return stdlib or any(name == p or name.startswith(p + ".") for p in prefixes)
 
 

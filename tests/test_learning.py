@@ -300,6 +300,16 @@ def test_ccpp_train_lists_the_lagrangian_options(capsys):
     assert "--cost-budget" in capsys.readouterr().out
 
 
+def test_ccpp_train_help_shows_each_action_modes_own_defaults(capsys):
+    # The two recipes differ in these fields; the help shows both, as default_recipe has them.
+    assert ccpp(["train", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for shown in ("move 0.01, strategy 0.1", "move ppo, strategy maskable_ppo",
+                  "move True, strategy False", "move False, strategy True",
+                  "move 5000000, strategy 3000000"):  # fmt: skip
+        assert f"(default: {shown})" in text, shown
+
+
 def test_the_lagrangian_reward_is_the_constrained_reward_minus_mu_times_the_cost():
     from baselines.lagrangian import lagrangian_env
     from ccpp_env.vector import make_vec_env

@@ -47,6 +47,24 @@ if not os.environ.get("NUMBA_CACHE_DIR"):  # a user's choice wins
     _cache_dir = _cache_home / "ccpp_env" / f"numba-{source_digest()}"
     numba.config.CACHE_DIR = str(_cache_dir)  # type: ignore[attr-defined]  # set at import
 
+
+def is_compiled() -> bool:
+    """Whether numba's cache holds compiled code of these sources (a first run compiles)."""
+    folder = Path(numba.config.CACHE_DIR)  # type: ignore[attr-defined]
+    return folder.is_dir() and any(folder.rglob("*.nbi"))
+
+
+def announce_compilation(stream: Any = None) -> bool:
+    """Say once, on ``stream`` (stderr), that a first run compiles; True if it will."""
+    import sys
+
+    if is_compiled():
+        return False
+    print("compiling the simulation core (first run only, about a minute; later runs load it "
+          f"from {numba.config.CACHE_DIR})", file=stream or sys.stderr, flush=True)  # type: ignore[attr-defined]  # fmt: skip
+    return True
+
+
 #: Decorator for a compiled function of the core or the planners.
 kernel = njit(cache=True, error_model="numpy", nogil=True)
 #: For small functions called per agent and tick: LLVM inlines them into their caller (measured
