@@ -20,6 +20,7 @@ import dataclasses
 import json
 import math
 import re
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -210,6 +211,8 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
         model = algorithm.load(model_file, env=venv, device="cpu", custom_objects=_objects(
             model_file, recipe, venv.observation_space, venv.action_space))  # fmt: skip
         model.set_random_seed(recipe.seed + model.num_timesteps)
+        done = f"{model.num_timesteps:,} of {recipe.total_timesteps:,} agent-steps done"
+        print(f"resuming {out} from checkpoints/{model_file.name}: {done}", file=sys.stderr)
     else:
         model = build_model(recipe, venv, tensorboard_log=_tensorboard_dir(out), verbose=verbose)
     model.ccpp_recipe = recipe.as_dict()  # saved with every checkpoint and the model

@@ -186,6 +186,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TypeError, DependencyNotInstalled) as error:  # they say what is wrong
         print(f"ccpp: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("ccpp: interrupted; everything finished is kept (the same command resumes)",
+              file=sys.stderr)  # fmt: skip
+        return 130
     except MemoryError as error:
         print(f"ccpp: error: out of memory ({error or 'an allocation failed'}); use fewer "
               "ticks, robots or workers", file=sys.stderr)  # fmt: skip

@@ -275,3 +275,18 @@ def test_diagnose_prints_a_row_per_kind_of_test(capsys):
     out = capsys.readouterr().out
     assert "tests after a burn-in of 300 ticks" in out
     assert [line.split()[0] for line in out.splitlines()[2:]] == ["wait", "dock", "return", "all"]
+
+
+def test_ctrl_c_ends_in_one_line_and_exit_code_130(capsys, monkeypatch):
+    import ccpp_env.cli as module
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(module, "run_trial", interrupted)
+    assert cli.main(["run", "--map", "d", "--ticks", "10"]) == 130
+    err = capsys.readouterr().err
+    assert err.strip().endswith(
+        "interrupted; everything finished is kept (the same command resumes)"
+    )
+    assert "Traceback" not in err

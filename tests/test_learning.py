@@ -115,10 +115,12 @@ def test_tensorboard_logs_the_papers_measures_during_training(tmp_path):
     assert d.value > 0 and ratio.value == pytest.approx(d.value / 110.0, rel=1e-5)
 
 
-def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_path):
+def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_path, capsys):
     recipe = default_recipe("move", **TINY)
     train(recipe, tmp_path)
     path = train(Recipe.from_dict({**recipe.as_dict(), "total_timesteps": 384}), tmp_path)
+    said = capsys.readouterr().err  # which checkpoint the run went on from
+    assert "from checkpoints/model_192_steps.zip: 192 of 384 agent-steps done" in said
     model = load_policy(path).model
     assert model.num_timesteps == 384
     steps = sorted(
