@@ -59,12 +59,31 @@ def _algorithm_class(name: str) -> Any:
 
 
 def _checkpoint(out: Path, steps: int) -> tuple[Path, Path]:
-    """The model and the VecNormalize file of the checkpoint at ``steps`` agent-steps.
+    """The model and the reward normaliser's file of the checkpoint at ``steps`` agent-steps.
 
-    The names are those of SB3's ``CheckpointCallback(name_prefix="model")``.
+    The model's name is that of SB3's ``CheckpointCallback(name_prefix="model")``; the
+    normaliser's statistics are JSON (``save_normalizer``), not SB3's pickle.
     """
     folder = out / "checkpoints"
-    return folder / f"model_{steps}_steps.zip", folder / f"model_vecnormalize_{steps}_steps.pkl"
+    return folder / f"model_{steps}_steps.zip", folder / f"model_vecnormalize_{steps}_steps.json"
+
+
+def save_normalizer(venv: Any, path: Path) -> None:
+    """The running reward statistics of a ``VecNormalize`` (reward only) as JSON."""
+    rms = venv.ret_rms
+    state = {"mean": float(rms.mean), "var": float(rms.var), "count": float(rms.count),
+             "returns": np.asarray(venv.returns, dtype=float).tolist()}  # fmt: skip
+    path.write_text(json.dumps(state) + "\n", encoding="utf-8")
+
+
+def load_normalizer(venv: Any, path: Path) -> None:
+    """Go on with the statistics ``save_normalizer`` wrote (numbers only: nothing runs)."""
+    state = json.loads(path.read_text(encoding="utf-8"))
+    venv.ret_rms.mean, venv.ret_rms.var = float(state["mean"]), float(state["var"])
+    venv.ret_rms.count = float(state["count"])
+    returns = np.asarray(state["returns"], dtype=float)
+    if returns.shape == venv.returns.shape:
+        venv.returns = returns
 
 
 def _latest_checkpoint(out: Path) -> int | None:
@@ -101,9 +120,10 @@ def make_training_env(recipe: Recipe, normalizer: Path | None = None) -> Any:
         venv = lagrangian_env(venv, recipe.n_agents, recipe.multiplier_init)
     if not recipe.normalize_reward:
         return venv
+    normalized = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=recipe.gamma)
     if normalizer is not None and normalizer.exists():
-        return VecNormalize.load(str(normalizer), venv)
-    return VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=recipe.gamma)
+        load_normalizer(normalized, normalizer)
+    return normalized
 
 
 def build_model(
@@ -168,7 +188,23 @@ def _save(model: Any, venv: Any, out: Path, steps: int, normalize: bool) -> None
     model_file, normalizer_file = _checkpoint(out, steps)
     model.save(model_file)
     if normalize:
-        venv.save(str(normalizer_file))
+        save_normalizer(venv, normalizer_file)
+
+
+def _checkpoint_callback(save_freq: int, out: Path, normalize: bool) -> Any:
+    """SB3's checkpoints of the model, with the normaliser saved as JSON beside each one."""
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    class Checkpoints(CheckpointCallback):
+        def _on_step(self) -> bool:
+            going_on = super()._on_step()
+            if normalize and self.n_calls % self.save_freq == 0:
+                save_normalizer(self.model.get_vec_normalize_env(),
+                                _checkpoint(out, self.num_timesteps)[1])  # fmt: skip
+            return going_on
+
+    return Checkpoints(save_freq=save_freq, save_path=str(out / "checkpoints"),
+                       name_prefix="model", save_vecnormalize=False)  # fmt: skip
 
 
 def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int = 0) -> Path:
@@ -184,8 +220,6 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     Raises:
         ValueError: if ``out`` holds a run of another recipe.
     """
-    from stable_baselines3.common.callbacks import CheckpointCallback
-
     out = Path(out)
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
     recipe_file = out / "recipe.json"
@@ -216,12 +250,8 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     else:
         model = build_model(recipe, venv, tensorboard_log=_tensorboard_dir(out), verbose=verbose)
     model.ccpp_recipe = recipe.as_dict()  # saved with every checkpoint and the model
-    checkpoints = CheckpointCallback(
-        save_freq=max(recipe.checkpoint_every // venv.num_envs, 1),
-        save_path=str(out / "checkpoints"),
-        name_prefix="model",
-        save_vecnormalize=True,
-    )
+    checkpoints = _checkpoint_callback(max(recipe.checkpoint_every // venv.num_envs, 1), out,
+                                       recipe.normalize_reward)  # fmt: skip
     progress = _progress_callback(recipe.n_agents, get_map(recipe.map).d_req)
     callbacks = [checkpoints, progress]
     if recipe.cost_budget is not None:

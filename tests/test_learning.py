@@ -121,6 +121,13 @@ def test_training_resumes_from_the_latest_checkpoint_with_a_larger_budget(tmp_pa
     path = train(Recipe.from_dict({**recipe.as_dict(), "total_timesteps": 384}), tmp_path)
     said = capsys.readouterr().err  # which checkpoint the run went on from
     assert "from checkpoints/model_192_steps.zip: 192 of 384 agent-steps done" in said
+    # The reward normaliser's statistics are JSON numbers, never a pickle.
+    folder = tmp_path / "checkpoints"
+    assert not list(folder.glob("*.pkl"))
+    state = json.loads((folder / "model_vecnormalize_384_steps.json").read_text())
+    assert (
+        state["count"] > 1 and state["var"] > 0 and len(state["returns"]) == 2 * 3
+    )  # 2 copies x 3 robots
     model = load_policy(path).model
     assert model.num_timesteps == 384
     steps = sorted(
