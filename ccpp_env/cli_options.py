@@ -169,6 +169,14 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
+def sweep_seeds(text: str) -> int | list[int]:
+    """``ccpp sweep --seeds``: a count N (seeds 0..N-1), or seeds as ``parse_seeds`` reads them.
+
+    ``3-7`` and ``0,3,7`` name seeds as in ``ccpp evaluate``; a bare ``5`` stays a count.
+    """
+    return positive_count(text) if text.strip().isdigit() else parse_seeds(text)
+
+
 def positive_count(text: str) -> int:
     """A count of at least 1 on the command line (``--seeds N`` of ``ccpp sweep``)."""
     try:

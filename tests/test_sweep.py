@@ -232,3 +232,16 @@ def test_stored_trials_of_other_code_count_as_done_with_a_warning(tmp_path):
     with pytest.warns(UserWarning, match="1 of the trials already in .* were run by other code"):
         summary = run_sweep(specs, db, workers=1)
     assert (summary.already_stored, summary.ran) == (2, 0)
+
+
+def test_sweep_seeds_are_a_count_or_the_seeds_themselves(tmp_path):
+    from ccpp_env.cli import main
+
+    base = ["sweep", "--maps", "d", "--strategies", "pgs", "--regimes", "usual", "--ticks",
+            "200", "--no-progress"]  # fmt: skip
+    assert main([*base, "--seeds", "2", "--db", str(tmp_path / "count.sqlite")]) == 0
+    assert main([*base, "--seeds", "3-4", "--db", str(tmp_path / "range.sqlite")]) == 0
+    assert main([*base, "--seeds", "7,9", "--db", str(tmp_path / "list.sqlite")]) == 0
+    for name, seeds in (("count", {0, 1}), ("range", {3, 4}), ("list", {7, 9})):
+        with ResultStore(tmp_path / f"{name}.sqlite") as store:
+            assert {row["seed"] for row in store.rows()} == seeds, name

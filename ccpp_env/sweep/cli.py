@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ccpp_env.cli_options import UsageError, model_option_specs, positive_count, split_assignment
+from ccpp_env.cli_options import UsageError, model_option_specs, split_assignment, sweep_seeds
 from ccpp_env.sweep.runner import BACKENDS, run_sweep
 from ccpp_env.sweep.spec import expand_grid
 
@@ -41,8 +41,9 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--return-modes", default="charge", help="for regime return: charge, dock or both"
     )
-    parser.add_argument("--seeds", type=positive_count, default=5,
-                        help="seeds 0..N-1 (default: 5)")  # fmt: skip
+    parser.add_argument("--seeds", type=sweep_seeds, default=5, metavar="N|A-B|a,b",
+                        help="a count N (seeds 0..N-1), or the seeds as A-B or a,b,c, as in "
+                        "ccpp evaluate (default: 5)")  # fmt: skip
     parser.add_argument("--ticks", type=int, default=500_000, help="ticks per trial")
     parser.add_argument("--agents", default="20", help="comma-separated numbers of agents")
     parser.add_argument(
