@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import pickle
 import types
 
@@ -51,6 +52,12 @@ def test_pettingzoo_aec_api(kwargs):
     api_test(ccpp_env.env(**kwargs), num_cycles=100)
 
 
+#: PettingZoo 1.24's bombardment_test checks env.step()'s return value (None) against the
+#: observation space, so it fails for every AEC env; later releases read env.last().
+BOMBARDMENT_BROKEN = "next_observe = env.step(action)" in inspect.getsource(bombardment_test)
+
+
+@pytest.mark.skipif(BOMBARDMENT_BROKEN, reason="this PettingZoo's bombardment_test is broken")
 @pytest.mark.parametrize("mode", ["move", "strategy"])
 def test_pettingzoo_bombardment_with_the_flat_observation(mode):
     # PettingZoo's bombardment_test compares observations as arrays (``.shape``), so it takes
