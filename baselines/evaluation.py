@@ -124,13 +124,18 @@ class EvalSpec:
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
-def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
+def _env_options(spec: EvalSpec) -> dict[str, Any]:
+    """The env arguments every policy of ``spec`` plays under: reward, BNPS rule, start."""
     options = {"reward": spec.reward, "energy_weight": spec.energy_weight,
                "requirement_penalty": spec.requirement_penalty,
-               "bnps_update": spec.bnps_update, "start": spec.start,
-               "info_windows": True}  # fmt: skip
+               "bnps_update": spec.bnps_update, "start": spec.start}  # fmt: skip
     if spec.start == "warm":
         options.update(warm_fleet=spec.warm_fleet, warm_ticks=spec.warm_ticks)
+    return options
+
+
+def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
+    options = {**_env_options(spec), "info_windows": True}  # the score reads every window
     if spec.scripted:
         from baselines.policies import ScriptedPolicy
 
@@ -157,24 +162,19 @@ def _planner_score(
 ) -> tuple[Any, list[tuple[float, float]], float, int, np.ndarray]:
     """Play the ``tours`` planner from the env's start state.
 
-    Returns:
-        (the env, the windows, the reward after the warm-up, its ticks, the dirt counters).
-
-
     The env of the spec (move mode) gives the config, the map, D_req and the reward's weights;
     the planner's episode starts as the env's would (the same generator, the same warm-up) and
     its reward sums the same per-tick gains after the warm-up.
+
+    Returns:
+        (the env, the windows, the reward after the warm-up, its ticks, the dirt counters).
     """
     from ccpp_env.planning.codes import Gain
     from ccpp_env.planning.crews import adopt_fleet
     from ccpp_env.simulation import Simulation, advance, build_static, warm_start
 
-    options = {"reward": spec.reward, "energy_weight": spec.energy_weight,
-               "requirement_penalty": spec.requirement_penalty, "start": spec.start}  # fmt: skip
-    if spec.start == "warm":
-        options.update(warm_fleet=spec.warm_fleet, warm_ticks=spec.warm_ticks)
     env = ccpp_env.parallel_env(map_name=spec.map, n_agents=spec.n_agents, action_mode="move",
-                                max_cycles=spec.ticks, **options)  # fmt: skip
+                                max_cycles=spec.ticks, **_env_options(spec))  # fmt: skip
     config = dataclasses.replace(env.config, strategy=spec.policy, regime="usual", d_req=env.d_req)
     capacity = spec.ticks // config.window + 1
     sim = Simulation(env.grid_map, config, spec.seed, capacity)

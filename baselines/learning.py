@@ -412,7 +412,9 @@ def load_policy(path: str | Path, deterministic: bool | None = None) -> LearnedP
     recipe = Recipe.from_dict(data["ccpp_recipe"])
     algorithm = _algorithm_class(recipe.algorithm)
     spaces = make_vec_env(1, **recipe.env_kwargs())  # the spaces the model was trained on
-    objects = _objects(path, recipe, spaces.observation_space, spaces.action_space)
+    objects = model_objects(data, recipe.algorithm, recipe.learning_rate, recipe.clip_range,
+                            spaces.observation_space, spaces.action_space, path)  # fmt: skip
+    spaces.close()
     return LearnedPolicy(algorithm.load(path, device="cpu", custom_objects=objects), deterministic)
 
 

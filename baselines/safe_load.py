@@ -78,6 +78,4 @@ def model_objects(
         "action_space": action_space, "lr_schedule": ConstantSchedule(learning_rate),
         "clip_range": ConstantSchedule(clip_range), "rollout_buffer_class": buffer,
     }  # fmt: skip
-    objects = {name: rebuilt[name] for name in REBUILT}
-    objects.update(dict.fromkeys(DROPPED))
-    return objects
+    return {**rebuilt, **dict.fromkeys(DROPPED)}

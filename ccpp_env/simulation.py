@@ -15,7 +15,7 @@ import numpy as np
 
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING, arrive_dirt, init_dirt
-from ccpp_env.core.graph import Graph, build_graph
+from ccpp_env.core.graph import Graph, build_graph, distances_from
 from ccpp_env.core.jit import borrow, kernel
 from ccpp_env.core.metrics import accumulate_metrics, close_window, init_metrics
 from ccpp_env.core.visit_order import init_visit_order
@@ -93,11 +93,7 @@ def check_sizes(graph: Graph, config: ModelConfig) -> None:
             "would cost more than a full battery, so no robot could ever leave the base"
         )
     reach = config.b_max / (2 * config.b_cons)  # out and back on one charge
-    if graph.open_grid:
-        home = np.abs(graph.rc - graph.rc[graph.base]).sum(axis=1)
-    else:
-        home = np.asarray(graph.dist[graph.base])
-    beyond = int(((home > reach) & (graph.p > 0)).sum())
+    beyond = int(((distances_from(graph, graph.base) > reach) & (graph.p > 0)).sum())
     if beyond:
         warnings.warn(
             f"{beyond} dirty nodes lie beyond half a battery's range from the base "

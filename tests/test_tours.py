@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -111,7 +109,7 @@ def test_the_planner_reads_no_dirt(walled_map):
 
 
 def test_the_periods_minimise_the_moves_for_the_planned_dirt():
-    # Two tiers: any other periods with the same planned dirt cost more moves per tick.
+    # Other periods with the same planned dirt cost more moves per tick.
     grid = ccpp_env.parse_map("#########\n#rrr.ggg#\n#...B...#\n#########",
                               legend={"r": 0.01, "g": 0.001}, d_req=5.0)  # fmt: skip
     graph = Simulation(grid, ModelConfig(n_agents=1), 0, capacity=1).static.graph
@@ -121,12 +119,16 @@ def test_the_periods_minimise_the_moves_for_the_planned_dirt():
     assert target == pytest.approx(4.5)
     best = float((lengths / periods).sum())
     assert best == pytest.approx(plan.moves_per_tick)
-    if len(lengths) == 2:
+    assert len(lengths) >= 2  # several tiers, so there is an allocation to get wrong
+    dirt = weights * (periods - 1)  # each tier's planned dirt
+    for other in range(1, len(lengths)):  # move dirt between tier 0 and each other tier
         for shift in (-0.3, -0.1, 0.1, 0.3):
-            t0 = periods[0] * (1 + shift)
-            t1 = 1 + (target - weights[0] * (t0 - 1)) / weights[1]
-            assert lengths[0] / t0 + lengths[1] / t1 > best
-    assert math.isfinite(best)
+            delta = shift * min(dirt[0], dirt[other])
+            moved = periods.copy()
+            moved[0] = 1 + (dirt[0] + delta) / weights[0]
+            moved[other] = 1 + (dirt[other] - delta) / weights[other]
+            assert float(weights @ (moved - 1)) == pytest.approx(target)
+            assert float((lengths / moved).sum()) > best, (other, shift)
 
 
 def test_the_mean_dirt_stays_below_the_plan_on_a_small_map(walled_map):

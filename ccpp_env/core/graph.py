@@ -52,6 +52,13 @@ def distance(graph: Graph, a: int, b: int) -> int:
     return int(graph.dist[a, b])
 
 
+def distances_from(graph: Graph, node: int) -> np.ndarray:
+    """(m,) int64 d(node, v) for every node v (the Manhattan distance or the table's row)."""
+    if graph.open_grid:
+        return np.abs(graph.rc - graph.rc[node]).sum(axis=1)
+    return np.asarray(graph.dist[node], dtype=np.int64)
+
+
 @kernel
 def _bfs_table(neighbours: np.ndarray) -> np.ndarray:
     m = neighbours.shape[0]

@@ -354,18 +354,14 @@ class CCPPEnv(ParallelEnv):
                     f"actions has an unknown agent {agent!r}; the agents are robot_0 .. "
                     f"robot_{len(known) - 1}"
                 )
-            if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
-                if not (isinstance(action, np.ndarray) and action.shape == ()
-                        and np.issubdtype(action.dtype, np.integer)):  # fmt: skip
-                    raise TypeError(
-                        f"actions[{agent!r}]={action!r} is not valid; an action is an integer "
-                        f"in [0, {n_actions - 1}]"
-                    )
-            if not 0 <= int(action) < n_actions:
-                raise ValueError(
-                    f"actions[{agent!r}]={action!r} is not valid; an action is an integer in "
-                    f"[0, {n_actions - 1}]"
-                )
+            value = action[()] if isinstance(action, np.ndarray) and action.shape == () else action
+            integer = isinstance(value, (int, np.integer)) and not isinstance(
+                value, (bool, np.bool_)
+            )
+            if not integer or not 0 <= int(value) < n_actions:
+                error = ValueError if integer else TypeError  # wrong value, or wrong type
+                raise error(f"actions[{agent!r}]={action!r} is not valid; an action is an "
+                            f"integer in [0, {n_actions - 1}]")  # fmt: skip
 
     def reward_params(self) -> RewardParams:
         """The weights of the configured reward (see Rewards).

@@ -29,7 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ccpp_env.core.graph import Graph
+from ccpp_env.core.graph import Graph, distances_from
 from ccpp_env.core.jit import kernel
 
 
@@ -246,7 +246,7 @@ def _groupings(n_classes: int) -> list[list[range]]:
 
 
 def _start_node(graph: Graph, member: np.ndarray) -> int:
-    """The member nearest to the base (the walk begins and ends there)."""
+    """The member nearest to the base by grid distance, walls aside (the walk's first node)."""
     nodes = np.flatnonzero(member)
     rc = graph.rc
     gap = np.abs(rc[nodes] - rc[graph.base]).sum(axis=1)
@@ -254,7 +254,7 @@ def _start_node(graph: Graph, member: np.ndarray) -> int:
 
 
 def _robots_needed(
-    graph: Graph, walks: list[np.ndarray], speeds: list[float], slots: list[int],
+    walks: list[np.ndarray], speeds: list[float], slots: list[int],
     battery: tuple[float, float, float], reserve: float, home: np.ndarray,
 ) -> int:  # fmt: skip
     b_max, b_cons, k_charge = battery
@@ -306,35 +306,27 @@ def plan_tours(
             "no dirt; use a margin below 1"
         )
     reserve = min(reserve, 0.1 * battery[0] / battery[1])  # at most a tenth of a charge
-    walks: dict[tuple[int, ...], np.ndarray] = {}
-    best: tuple[float, list[tuple[int, ...]]] | None = None
+    walks: dict[tuple[int, ...], np.ndarray] = {}  # each tier's walk, built once
+    weight: dict[tuple[int, ...], float] = {}  # W of each tier: sum of P_v / 2 over its nodes
+    best: tuple[float, list[tuple[int, ...]], list[float]] | None = None
     for runs in _groupings(len(classes)):
         tiers = [tuple(run) for run in runs]
         for tier in tiers:
             if tier not in walks:
                 member = dirty & np.isin(p, [classes[c] for c in tier])
                 walks[tier] = closed_walk(graph.neighbours, member, _start_node(graph, member))
-        lengths = [len(walks[tier]) for tier in tiers]
-        weights = [
-            float(p[dirty & np.isin(p, [classes[c] for c in tier])].sum()) / 2.0 for tier in tiers
-        ]
-        periods = _periods(lengths, weights, d_target)
-        cost = sum(n / t for n, t in zip(lengths, periods, strict=True))
+                weight[tier] = float(p[member].sum()) / 2.0
+        periods = _periods([len(walks[t]) for t in tiers], [weight[t] for t in tiers], d_target)
+        cost = sum(len(walks[t]) / period for t, period in zip(tiers, periods, strict=True))
         if best is None or cost < best[0] - 1e-12:
-            best = (cost, tiers)
+            best = (cost, tiers, periods)
     assert best is not None
-    tiers = best[1]
+    _, tiers, periods = best
     lengths = [len(walks[tier]) for tier in tiers]
-    weights = [
-        float(p[dirty & np.isin(p, [classes[c] for c in tier])].sum()) / 2.0 for tier in tiers
-    ]
-    periods = _periods(lengths, weights, d_target)
+    weights = [weight[tier] for tier in tiers]
     speeds = [n / t for n, t in zip(lengths, periods, strict=True)]
     slots = [max(1, math.ceil(s - 1e-9)) for s in speeds]
-    if graph.open_grid:
-        home = np.abs(graph.rc - graph.rc[graph.base]).sum(axis=1)
-    else:
-        home = np.asarray(graph.dist[graph.base], dtype=np.int64)
+    home = distances_from(graph, graph.base)
     far = int(home.max())
     slot_walk, slot_phase = [], []
     for w, (n, k) in enumerate(zip(lengths, slots, strict=True)):
@@ -359,7 +351,7 @@ def plan_tours(
         moves_per_tick=float(sum(speeds)),
         planned_dirt=float(sum(w * (t - 1.0) for w, t in zip(weights, periods, strict=True))),
         robots_needed=_robots_needed(
-            graph, [walks[tier] for tier in tiers], speeds, slots, battery, reserve, home
+            [walks[tier] for tier in tiers], speeds, slots, battery, reserve, home
         ),  # fmt: skip
         routes=routes,
     )
