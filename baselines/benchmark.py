@@ -11,12 +11,14 @@ the defaults below.
 
 from __future__ import annotations
 
+import argparse
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import ccpp_env
 from ccpp_env.cli_args import parse_args
+from ccpp_env.cli_options import parse_seeds
 from ccpp_env.core.jit import announce_compilation
 from ccpp_env.trial import default_warmup, mean_se
 
@@ -36,8 +38,8 @@ class Args:
     warmup: int = -1
     """Burn-in in ticks, left out of the means (-1: the package's default, a tenth of a trial
     up to 50,000 ticks)."""
-    seeds: int = 2
-    """Seeds per cell; the table shows means over them."""
+    seeds: str = "0-1"
+    """The seeds of each cell (one seed N, A-B or a,b,c); the table shows means over them."""
     agents: int = 20
     """Number of agents."""
     return_mode: str = "charge"
@@ -47,11 +49,15 @@ class Args:
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the benchmark and print its table."""
     args = parse_args(Args, argv, description=__doc__ or "")
+    try:
+        seeds = parse_seeds(args.seeds)
+    except argparse.ArgumentTypeError as error:
+        raise SystemExit(f"benchmark: error: --seeds: {error}") from None
     warmup = default_warmup(args.ticks) if args.warmup < 0 else args.warmup
     compiling = announce_compilation()
     start = time.perf_counter()
     print(
-        f"map {args.map}, {args.agents} agents, {args.ticks} ticks x {args.seeds} seeds per cell;"
+        f"map {args.map}, {args.agents} agents, {args.ticks} ticks x seeds {args.seeds} per cell;"
         f" means after a burn-in of {warmup} ticks"
     )
     header = (
@@ -73,7 +79,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                     return_mode=args.return_mode,
                     warmup=warmup,
                 )  # fmt: skip
-                for seed in range(args.seeds)
+                for seed in seeds
             ]
             d, d_se = mean_se([r.D_mean for r in results])
             c, c_se = mean_se([r.C_mean for r in results])
@@ -84,6 +90,17 @@ def main(argv: Sequence[str] | None = None) -> None:
                 f"{strategy:<10} {regime:<7} {d:>9.1f} {d_se:>7.1f} {d / d_req:>8.3f} {met:>5.2f}"
                 f" {c:>7.2f} {c_se:>6.2f} {saving:>7.1%}"
             )
+    print(
+        f"\nD_req = {d_req:g} on map {args.map}; C_ref = {results[0].c_reference:g}, the energy"
+        " per tick of a fleet that never rests.\nGood: D/D_req at most 1 in nearly every"
+        " window (met near 1) with the largest saving = 1 - C/C_ref."
+    )
+    if "return" in args.regimes.split(",") and args.return_mode == "charge":
+        print(
+            "Regime return is the paper's printed reading here (a returned robot recharges and"
+            " leaves again),\nwhich saves nothing; --return-mode dock rests robots at the base"
+            " instead (docs/model.md)."
+        )
     note = " (the first run compiled the core)" if compiling else ""
     print(f"done in {time.perf_counter() - start:.1f} s{note}")
 

@@ -5,7 +5,7 @@
 # interruption and only the missing trials run. Run from the repository root.
 set -euo pipefail
 DB=${DB:-benchmarks/results/paper.sqlite}
-SEEDS=${SEEDS:-5}
+SEEDS=${SEEDS:-0-4}
 WORKERS=${WORKERS:-2}
 CCPP=${CCPP:-.venv/bin/ccpp}
 "$CCPP" sweep --maps all --strategies r,pgs,rs,bnps,amtds-esc --regimes all \
@@ -17,6 +17,6 @@ CCPP=${CCPP:-.venv/bin/ccpp}
 for OPTION in contribution_ticks=all requirement_sample=replacement el_time=tick \
     requirement_scale=per_node min_visited=20; do
     "$CCPP" sweep --maps all --strategies amtds-esc --regimes return,wait --return-modes both \
-        --option "$OPTION" --seeds 3 --ticks 500000 --workers "$WORKERS" --db "$DB"
+        --option "$OPTION" --seeds 0-2 --ticks 500000 --workers "$WORKERS" --db "$DB"
 done
 "$CCPP" report --db "$DB" --out benchmarks/results

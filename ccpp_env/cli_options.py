@@ -148,8 +148,16 @@ def model_options(args: argparse.Namespace) -> dict[str, Any]:
     return options
 
 
+#: What ``--seeds`` takes, in every command's help.
+SEEDS_HELP = "one seed N, seeds A-B (both included) or a list a,b,c"
+
+
 def parse_seeds(text: str) -> list[int]:
-    """Seeds on the command line: ``0-4`` (both ends included), ``0,3,7`` or one seed ``3``."""
+    """Seeds on the command line, one syntax for every command (``SEEDS_HELP``).
+
+    ``0-4`` (both ends included), ``0,3,7``, or one seed ``3``: a bare number is a seed,
+    never a count.
+    """
     try:
         if "-" in text.strip()[1:]:
             low, high = (int(part) for part in text.split("-", 1))
@@ -167,22 +175,3 @@ def parse_seeds(text: str) -> list[int]:
     if any(seed < 0 for seed in seeds):
         raise argparse.ArgumentTypeError(f"seeds {text!r} are not valid; seeds are >= 0")
     return seeds
-
-
-def sweep_seeds(text: str) -> int | list[int]:
-    """``ccpp sweep --seeds``: a count N (seeds 0..N-1), or seeds as ``parse_seeds`` reads them.
-
-    ``3-7`` and ``0,3,7`` name seeds as in ``ccpp evaluate``; a bare ``5`` stays a count.
-    """
-    return positive_count(text) if text.strip().isdigit() else parse_seeds(text)
-
-
-def positive_count(text: str) -> int:
-    """A count of at least 1 on the command line (``--seeds N`` of ``ccpp sweep``)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not valid; give a whole number >= 1")
-    return value

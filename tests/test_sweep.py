@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import re
 import signal
+import socket
 import sqlite3
 import subprocess
 import sys
@@ -16,6 +18,7 @@ import pytest
 
 import ccpp_env
 from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid, run_sweep
+from ccpp_env.sweep.runner import run_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -62,7 +65,7 @@ def _sweep_command(
 ) -> list[str]:
     return [
         sys.executable, "-m", "ccpp_env.cli", "sweep", "--maps", "d", "--strategies",
-        strategies, "--regimes", "usual", "--seeds", str(seeds), "--ticks", str(ticks),
+        strategies, "--regimes", "usual", "--seeds", f"0-{seeds - 1}", "--ticks", str(ticks),
         "--workers", "2", "--db", str(db), "--no-progress",
     ]  # fmt: skip
 
@@ -96,15 +99,51 @@ def test_a_sweep_killed_mid_run_resumes_to_exactly_the_expected_rows(tmp_path):
     assert len(keys) == len(set(keys)) == 60 and set(keys) == expected
 
 
-def test_two_sweeps_can_write_to_one_database_at_once(tmp_path):
+def test_two_sweeps_on_one_database_share_the_work_and_run_each_trial_once(tmp_path):
     db = tmp_path / "results.sqlite"
-    first = subprocess.Popen(_sweep_command(db, 4, "r,pgs"), cwd=ROOT)
-    second = subprocess.Popen(_sweep_command(db, 4, "pgs,rs"), cwd=ROOT)
-    assert first.wait(timeout=600) == 0 and second.wait(timeout=600) == 0
+    runs = [
+        subprocess.Popen(
+            _sweep_command(db, 4, strategies, ticks=100_000),
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            text=True,
+        )  # fmt: skip
+        for strategies in ("r,pgs,rs", "rs,pgs,r")
+    ]
+    outputs = [run.communicate(timeout=600)[0] for run in runs]
+    assert [run.returncode for run in runs] == [0, 0]
     with sqlite3.connect(db) as connection:
         keys = [key for (key,) in connection.execute("SELECT key FROM trials")]
         assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-    assert len(keys) == len(set(keys)) == 12  # r, pgs, rs x 4 seeds; pgs run once
+        assert connection.execute("SELECT COUNT(*) FROM claims").fetchone()[0] == 0
+    assert len(keys) == len(set(keys)) == 12  # r, pgs, rs x 4 seeds
+    ran = [int(re.search(r"(\d+) run now", out).group(1)) for out in outputs]
+    assert sum(ran) == 12, outputs  # no trial was run by both
+
+
+def test_a_trial_claimed_by_a_living_sweep_is_skipped_and_a_dead_sweeps_claim_is_taken(tmp_path):
+    db = tmp_path / "results.sqlite"
+    spec = expand_grid("d", "pgs", "usual", seeds=1, ticks=200)[0]
+    with ResultStore(db) as first, ResultStore(db) as second:
+        assert first.claim(spec.key) and first.claim(spec.key)  # a claim is the owner's
+        assert not second.claim(spec.key)
+        first.release_claims()
+        assert second.claim(spec.key)
+        second.add(spec, run_spec(spec))
+        assert not first.claim(spec.key)  # stored: nobody runs it again
+    other = expand_grid("d", "rs", "usual", seeds=1, ticks=200)[0]
+    ended = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                           capture_output=True, text=True, check=True)  # fmt: skip
+    with sqlite3.connect(db) as connection:
+        row = (other.key, socket.gethostname(), int(ended.stdout), time.time())
+        connection.execute("INSERT INTO claims VALUES (?, 'gone', ?, ?, ?)", row)
+    summary = run_sweep([other], db, workers=1)  # the claim's process has ended: taken over
+    assert (summary.ran, summary.claimed_elsewhere) == (1, 0)
+    third = expand_grid("d", "r", "usual", seeds=1, ticks=200)[0]
+    with ResultStore(db) as holder:
+        assert holder.claim(third.key)  # a living sweep (this process) holds it
+        summary = run_sweep([third], db, workers=1)
+    assert (summary.ran, summary.claimed_elsewhere) == (0, 1)
 
 
 def test_report_renders_figures_and_tables_from_a_small_database(tmp_path):
@@ -234,14 +273,14 @@ def test_stored_trials_of_other_code_count_as_done_with_a_warning(tmp_path):
     assert (summary.already_stored, summary.ran) == (2, 0)
 
 
-def test_sweep_seeds_are_a_count_or_the_seeds_themselves(tmp_path):
+def test_sweep_seeds_are_read_as_in_every_command_a_bare_number_is_one_seed(tmp_path):
     from ccpp_env.cli import main
 
     base = ["sweep", "--maps", "d", "--strategies", "pgs", "--regimes", "usual", "--ticks",
             "200", "--no-progress"]  # fmt: skip
-    assert main([*base, "--seeds", "2", "--db", str(tmp_path / "count.sqlite")]) == 0
+    assert main([*base, "--seeds", "2", "--db", str(tmp_path / "one.sqlite")]) == 0
     assert main([*base, "--seeds", "3-4", "--db", str(tmp_path / "range.sqlite")]) == 0
     assert main([*base, "--seeds", "7,9", "--db", str(tmp_path / "list.sqlite")]) == 0
-    for name, seeds in (("count", {0, 1}), ("range", {3, 4}), ("list", {7, 9})):
+    for name, seeds in (("one", {2}), ("range", {3, 4}), ("list", {7, 9})):
         with ResultStore(tmp_path / f"{name}.sqlite") as store:
             assert {row["seed"] for row in store.rows()} == seeds, name

@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ccpp_env.cli_options import UsageError, model_option_specs, split_assignment, sweep_seeds
+from ccpp_env.cli_options import (
+    SEEDS_HELP,
+    UsageError,
+    model_option_specs,
+    parse_seeds,
+    split_assignment,
+)
 from ccpp_env.sweep.runner import BACKENDS, run_sweep
 from ccpp_env.sweep.spec import expand_grid
 
@@ -35,17 +41,26 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
         help="run a grid of trials into a SQLite results file (resumable)",
         description="Run every missing trial of a grid; each finished trial is one row of --db.",
     )
-    parser.add_argument("--maps", default="all", help="comma-separated maps or all")
-    parser.add_argument("--strategies", default="all", help="comma-separated strategies or all")
-    parser.add_argument("--regimes", default="all", help="comma-separated regimes or all")
+    parser.add_argument("--maps", default="all", help="comma-separated maps or all (default: all)")
     parser.add_argument(
-        "--return-modes", default="charge", help="for regime return: charge, dock or both"
+        "--strategies", default="all", help="comma-separated strategies or all (default: all)"
     )
-    parser.add_argument("--seeds", type=sweep_seeds, default=5, metavar="N|A-B|a,b",
-                        help="a count N (seeds 0..N-1), or the seeds as A-B or a,b,c, as in "
-                        "ccpp evaluate (default: 5)")  # fmt: skip
-    parser.add_argument("--ticks", type=int, default=500_000, help="ticks per trial")
-    parser.add_argument("--agents", default="20", help="comma-separated numbers of agents")
+    parser.add_argument(
+        "--regimes", default="all", help="comma-separated regimes or all (default: all)"
+    )
+    parser.add_argument(
+        "--return-modes",
+        default="charge",
+        help="for regime return: charge, dock or both (default: charge)",
+    )
+    parser.add_argument("--seeds", type=parse_seeds, default="0-4", metavar="SEEDS",
+                        help=f"{SEEDS_HELP} (default: 0-4)")  # fmt: skip
+    parser.add_argument(
+        "--ticks", type=int, default=500_000, help="ticks per trial (default: 500000)"
+    )
+    parser.add_argument(
+        "--agents", default="20", help="comma-separated numbers of agents (default: 20)"
+    )
     parser.add_argument(
         "--option",
         action="append",
@@ -58,9 +73,18 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--address", default=None, help="Ray cluster address (default: start a local one)"
     )
-    parser.add_argument("--db", default="results.sqlite", help="the SQLite results file")
+    parser.add_argument(
+        "--db", default="results.sqlite", help="the SQLite results file (default: results.sqlite)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(handler=sweep_command)
+
+
+def _seed_text(seeds: list[int]) -> str:
+    """``0-4`` for consecutive seeds, else ``0,3,7``."""
+    if len(seeds) > 2 and seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ",".join(map(str, seeds))
 
 
 def sweep_command(args: argparse.Namespace) -> int:
@@ -71,12 +95,23 @@ def sweep_command(args: argparse.Namespace) -> int:
         args.maps, args.strategies, args.regimes, args.seeds, agents, args.ticks, modes,
         _options(args.option),
     )  # fmt: skip
+    print(
+        f"ccpp sweep: {len(specs)} trials of {args.ticks} ticks (maps {args.maps}, strategies "
+        f"{args.strategies}, regimes {args.regimes}, seeds {_seed_text(args.seeds)}, agents "
+        f"{args.agents}) into {args.db}",
+        flush=True,
+    )
     summary = run_sweep(
         specs, args.db, args.workers, args.backend, not args.no_progress, args.address
     )
     print(
         f"{summary.requested} trials: {summary.already_stored} already in {args.db}, "
         f"{summary.ran} run now"
+        + (
+            f", {summary.claimed_elsewhere} left to another sweep running on this file"
+            if summary.claimed_elsewhere
+            else ""
+        )
     )
     return 0
 
@@ -88,7 +123,9 @@ def add_report(commands: argparse._SubParsersAction) -> None:
         help="figures (PNG) and tables (CSV, Markdown) of a results file",
         description="Fig. 3-style figures per map and tables of mean D and C over seeds.",
     )
-    parser.add_argument("--db", default="results.sqlite", help="the SQLite results file")
+    parser.add_argument(
+        "--db", default="results.sqlite", help="the SQLite results file (default: results.sqlite)"
+    )
     parser.add_argument("--out", default="report", help="folder for the figures and tables")
     parser.set_defaults(handler=report_command)
 

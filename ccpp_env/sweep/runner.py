@@ -7,7 +7,7 @@ import os
 import threading
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,11 +26,16 @@ R = TypeVar("R")
 
 @dataclass(frozen=True)
 class SweepSummary:
-    """What a sweep did: trials asked for, found stored already, and run now."""
+    """What a sweep did: trials asked for, found stored already, run now, and left to others.
+
+    ``claimed_elsewhere`` counts the trials another sweep on the same file was running when
+    this one reached them.
+    """
 
     requested: int
     already_stored: int
     ran: int
+    claimed_elsewhere: int = 0
 
 
 def run_spec(spec: TrialSpec) -> TrialResult:
@@ -61,9 +66,9 @@ def run_sweep(
     Returns:
         The counts of the sweep. Interrupted, it keeps every finished trial; rerun the same
         sweep to run only what is missing. A trial's key is the trial itself, not the code
-        that ran it: a stored trial of other code counts as done, with a warning. Two sweeps
-        on one file do not share their work: each runs every trial missing when it starts
-        (a trial stored twice keeps the first row).
+        that ran it: a stored trial of other code counts as done, with a warning. Sweeps on
+        one file share their work: each claims a trial just before it runs it, and skips the
+        trials another living sweep has claimed or stored.
     """
     check_choice("backend", backend, BACKENDS)
     check_int("workers", workers)
@@ -80,18 +85,32 @@ def run_sweep(
                 stacklevel=2,
             )
         bar = _progress(len(todo)) if progress else None
+        skipped: list[TrialSpec] = []
+
+        def claimed() -> Iterator[TrialSpec]:
+            for spec in todo:
+                if store.claim(spec.key):
+                    yield spec
+                else:
+                    skipped.append(spec)
+                    if bar is not None:
+                        bar.total -= 1
+                        bar.refresh()
+
         try:
-            run_tasks(run_spec, todo, store.add, workers=workers, backend=backend, bar=bar,
+            run_tasks(run_spec, claimed(), store.add, workers=workers, backend=backend, bar=bar,
                       address=address)  # fmt: skip
         finally:
+            store.release_claims()
             if bar is not None:
                 bar.close()
-    return SweepSummary(len(unique), len(unique) - len(todo), len(todo))
+    ran = len(todo) - len(skipped)
+    return SweepSummary(len(unique), len(unique) - len(todo), ran, len(skipped))
 
 
 def run_tasks(
     function: Callable[[T], R],
-    items: Sequence[T],
+    items: Iterable[T],
     on_result: Callable[[T, R], Any],
     *,
     workers: int = 2,
@@ -100,6 +119,8 @@ def run_tasks(
     address: str | None = None,
 ) -> None:
     """``function(item)`` for every item in workers; ``on_result(item, result)`` here, as each ends.
+
+    ``items`` is read lazily, a few ahead of the workers (a generator may decide late).
 
     The executor of the sweeps, for any picklable top-level ``function``: ``local`` runs
     ``workers`` processes (1: this process), ``ray`` runs tasks on the cluster at ``address``
@@ -135,7 +156,7 @@ def watch_parent(parent: int, every: float = 1.0) -> None:
 
 
 def _run_in_processes(
-    function: Callable[[T], R], items: Sequence[T], on_result: Callable[[T, R], Any],
+    function: Callable[[T], R], items: Iterable[T], on_result: Callable[[T, R], Any],
     workers: int, bar: Any,
 ) -> None:  # fmt: skip
     context = multiprocessing.get_context("spawn")
@@ -164,7 +185,7 @@ def _run_in_processes(
 
 
 def _run_on_ray(
-    function: Callable[[T], R], items: Sequence[T], on_result: Callable[[T, R], Any],
+    function: Callable[[T], R], items: Iterable[T], on_result: Callable[[T, R], Any],
     workers: int, bar: Any, address: str | None,
 ) -> None:  # fmt: skip
     import ray

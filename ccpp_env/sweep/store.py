@@ -2,14 +2,18 @@
 
 WAL journal and a busy timeout let several sweeps write to one file; a row is inserted in one
 transaction, keyed by the trial's spec, so a sweep killed at any moment leaves finished trials
-and nothing half-written, and a rerun inserts only what is missing.
+and nothing half-written, and a rerun inserts only what is missing. Sweeps sharing a file
+claim each trial before running it (``claims``), so none runs a trial another is running.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import socket
 import sqlite3
 import time
+import uuid
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -51,6 +55,21 @@ CREATE TABLE IF NOT EXISTS trials (
 """
 
 
+CLAIMS = """
+CREATE TABLE IF NOT EXISTS claims (
+    key TEXT PRIMARY KEY,
+    owner TEXT NOT NULL,
+    host TEXT NOT NULL,
+    pid INTEGER NOT NULL,
+    claimed_at REAL NOT NULL
+)
+"""
+
+#: A claim made on another host is honoured this long (seconds); on this host, while its
+#: process lives.
+CLAIM_LIFETIME = 6 * 3600.0
+
+
 def code_version() -> str:
     """The package's version and a hash of its sources (the numba cache's): what ran a trial."""
     return f"{ccpp_env.__version__}+{source_digest()}"
@@ -85,9 +104,12 @@ class ResultStore:
                 f"db={str(self.path)!r} is not valid: it cannot be used as an SQLite results "
                 f"file ({error})"
             ) from None
+        self.owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+        self._claiming = False  # the claims table is made by the first claim (readers need none)
 
     def close(self) -> None:
-        """Close the connection."""
+        """Release this store's claims and close the connection."""
+        self.release_claims()
         self._db.close()
 
     def __enter__(self) -> ResultStore:
@@ -105,6 +127,39 @@ class ResultStore:
         rows = self._db.execute("SELECT key, code_version FROM trials").fetchall()
         return sum(1 for key, version in rows if key in keys and version != code_version())
 
+    def claim(self, key: str) -> bool:
+        """Claim the trial ``key`` for this store's sweep; False if stored or claimed elsewhere.
+
+        A claim of another sweep stands while its process lives (same host) or for
+        ``CLAIM_LIFETIME`` (another host); a dead sweep's claims are taken over. The check and
+        the claim are one transaction, so two sweeps never both claim one trial.
+        """
+        host = socket.gethostname()
+        if not self._claiming:
+            self._db.execute(CLAIMS)
+            self._claiming = True
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            if self._db.execute("SELECT 1 FROM trials WHERE key = ?", (key,)).fetchone():
+                return False
+            held = self._db.execute(
+                "SELECT owner, host, pid, claimed_at FROM claims WHERE key = ?", (key,)
+            ).fetchone()
+            if held is not None and held[0] != self.owner and _claim_stands(*held[1:], host):
+                return False
+            self._db.execute(
+                "INSERT OR REPLACE INTO claims VALUES (?, ?, ?, ?, ?)",
+                (key, self.owner, host, os.getpid(), time.time()),
+            )
+            return True
+        finally:
+            self._db.execute("COMMIT")
+
+    def release_claims(self) -> None:
+        """Give up this store's claims on trials it has not stored (at the end of a sweep)."""
+        if self._claiming:
+            self._db.execute("DELETE FROM claims WHERE owner = ?", (self.owner,))
+
     def add(self, spec: TrialSpec, result: TrialResult) -> bool:
         """Store one finished trial in one transaction; False if it was there already."""
         row = (
@@ -117,7 +172,16 @@ class ResultStore:
             np.asarray(result.D, dtype="<f8").tobytes(),
             np.asarray(result.C, dtype="<f8").tobytes(), time.time(),
         )  # fmt: skip
-        return self.insert("trials", row)
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            stored = self.insert("trials", row)
+            if self._claiming:
+                self._db.execute("DELETE FROM claims WHERE key = ?", (spec.key,))
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
+        self._db.execute("COMMIT")
+        return stored
 
     def insert(self, table: str, row: tuple[Any, ...], columns: tuple[str, ...] = ()) -> bool:
         """Insert ``row`` into ``table`` in one transaction; False if its key was there.
@@ -147,3 +211,16 @@ class ResultStore:
     def count(self) -> int:
         """Number of stored trials."""
         return int(self._db.execute("SELECT COUNT(*) FROM trials").fetchone()[0])
+
+
+def _claim_stands(host: str, pid: int, claimed_at: float, this_host: str) -> bool:
+    """Whether a claim made by process ``pid`` on ``host`` at ``claimed_at`` still holds."""
+    if host != this_host:
+        return time.time() - claimed_at < CLAIM_LIFETIME
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, another user's
+        return True
+    return True
