@@ -20,11 +20,18 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from ccpp_env.checks import check_int
 from ccpp_env.envs.copies import CopyBatch
 from ccpp_env.envs.parallel import CCPPEnv
+from ccpp_env.extras import DependencyNotInstalled
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+except ImportError as error:  # a Stable-Baselines3 VecEnv needs SB3
+    raise DependencyNotInstalled(
+        f"ccpp_env.vector needs stable_baselines3 ({error}): pip install 'ccpp-env[train]'"
+    ) from error
 
 
 class CCPPVecEnv(VecEnv):

@@ -14,6 +14,7 @@ import numpy as np
 
 from ccpp_env.bounds import scored_bound
 from ccpp_env.config import ModelConfig
+from ccpp_env.extras import require
 from ccpp_env.sweep.store import ResultStore
 from ccpp_env.trial import default_warmup, last_fifth, mean_se, measured_windows
 
@@ -111,6 +112,7 @@ def _series(rows: list[dict[str, Any]], name: str, bins: int) -> tuple[np.ndarra
 
 def write_figures(rows: list[dict[str, Any]], out: Path, n_agents: int = 20) -> list[Path]:
     """One PNG per map: D (top) and C (bottom) against time, a panel per regime."""
+    require("matplotlib", "plot", "the report's figures")
     import matplotlib
 
     matplotlib.use("Agg")

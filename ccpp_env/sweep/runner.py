@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 
 import ccpp_env
 from ccpp_env.checks import check_choice, check_int
+from ccpp_env.extras import require
 from ccpp_env.sweep.spec import TrialSpec
 from ccpp_env.sweep.store import ResultStore, code_version
 from ccpp_env.trial import TrialResult
@@ -188,6 +189,7 @@ def _run_on_ray(
     function: Callable[[T], R], items: Iterable[T], on_result: Callable[[T, R], Any],
     workers: int, bar: Any, address: str | None,
 ) -> None:  # fmt: skip
+    require("ray", "ray", "the ray backend")
     import ray
 
     started_here = not ray.is_initialized()
