@@ -82,7 +82,8 @@ def train_from_args(args: argparse.Namespace) -> Path:
         return Path(args.out) / f"seed_{min(paths)}" / "model.zip"
     print(f"training {recipe.algorithm} ({recipe.action_mode} mode) on map {recipe.map} for "
           f"{recipe.total_timesteps} agent-steps into {args.out}", flush=True)  # fmt: skip
-    path = train(recipe, args.out, resume=not args.no_resume, verbose=args.verbose)
+    path = train(recipe, args.out, resume=not args.no_resume, verbose=args.verbose,
+                 progress=True)  # fmt: skip
     print(f"wrote {path}")
     return path
 

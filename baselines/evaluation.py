@@ -15,8 +15,10 @@ go to the sweeps' SQLite store (table ``evaluations``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
+import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -199,8 +201,11 @@ def _planner_score(
     return env, windows, reward, spec.ticks - spec.warmup, sim.episode.dirt.counters.copy()
 
 
-def evaluate(spec: EvalSpec) -> dict[str, Any]:
-    """Play ``spec`` and return its score (the columns of the store's ``evaluations``)."""
+def evaluate(spec: EvalSpec, progress: bool = False) -> dict[str, Any]:
+    """Play ``spec`` and return its score (the columns of the store's ``evaluations``).
+
+    ``progress`` shows a bar of the episode's ticks on stderr when it is a terminal.
+    """
     start = time.perf_counter()
     if spec.policy == "tours":
         return _score(spec, *_planner_score(spec), start=start)
@@ -209,14 +214,30 @@ def evaluate(spec: EvalSpec) -> dict[str, Any]:
     policy.reset(env)
     windows: list[tuple[float, float]] = []
     reward_sum, reward_ticks = 0.0, 0
-    while env.agents:
-        before = env.tick  # from the episode's start, warm or not
-        observations, rewards, _, _, infos = env.step(policy.act(observations, infos))
-        windows += infos[env.possible_agents[0]]["windows"]
-        if before >= spec.warmup:  # the steps that start after the warm-up, whole
-            reward_sum += sum(rewards.values())
-            reward_ticks += env.tick - before
+    bar = _tick_bar(spec, env.tick) if progress else None
+    try:
+        while env.agents:
+            before = env.tick  # from the episode's start, warm or not
+            observations, rewards, _, _, infos = env.step(policy.act(observations, infos))
+            windows += infos[env.possible_agents[0]]["windows"]
+            if before >= spec.warmup:  # the steps that start after the warm-up, whole
+                reward_sum += sum(rewards.values())
+                reward_ticks += env.tick - before
+            if bar is not None:
+                bar.update(env.tick - bar.n)
+    finally:
+        if bar is not None:
+            bar.close()
     return _score(spec, env, windows, reward_sum, reward_ticks, start=start)
+
+
+def _tick_bar(spec: EvalSpec, tick: int) -> Any:
+    """A tqdm bar of one episode's ticks on stderr, shown only when stderr is a terminal."""
+    from tqdm import tqdm
+
+    return tqdm(total=spec.ticks, initial=tick, unit="tick", leave=False,
+                desc=f"{spec.name} map {spec.map} seed {spec.seed}", file=sys.stderr,
+                disable=not sys.stderr.isatty(), mininterval=0.5)  # fmt: skip
 
 
 def _score(
@@ -282,7 +303,8 @@ def evaluate_all(
     try:
         done = store.evaluation_keys() if store else set()
         todo = list({spec.key: spec for spec in specs if spec.key not in done}.values())
-        run_tasks(evaluate, todo, keep, workers=workers, backend=backend)
+        play = functools.partial(evaluate, progress=progress and workers == 1)  # a bar here only
+        run_tasks(play, todo, keep, workers=workers, backend=backend)
         if store:
             keys = {spec.key for spec in specs}
             return [row for row in store.evaluations() if row["key"] in keys]

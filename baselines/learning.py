@@ -140,7 +140,7 @@ def build_model(
     )  # fmt: skip
 
 
-def _progress_callback(n_agents: int, d_req: float | None) -> Any:
+def _progress_callback(n_agents: int, d_req: float | None, bar: Any = None) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
     class Progress(BaseCallback):
@@ -151,7 +151,8 @@ def _progress_callback(n_agents: int, d_req: float | None) -> Any:
         rollout's closed 100-tick windows give ``ccpp/D``, ``ccpp/C`` and
         ``ccpp/D_over_D_req`` in the logs (TensorBoard): the fleet's dirt and energy as
         training goes, beside SB3's reward curves. ``rollout_windows`` keeps the (D, C) of
-        the rollout that just ended, for the callbacks after this one.
+        the rollout that just ended, for the callbacks after this one. With a tqdm ``bar``
+        it shows the agent-steps done and each rollout's D/D_req and C.
         """
 
         steps = 0
@@ -175,10 +176,15 @@ def _progress_callback(n_agents: int, d_req: float | None) -> Any:
                 self.logger.record("ccpp/C", float(c))
                 if d_req:
                     self.logger.record("ccpp/D_over_D_req", float(d) / d_req)
+                if bar is not None:
+                    shown = f"{d / d_req:.3f}" if d_req else f"{d:.1f}"
+                    bar.set_postfix_str(f"D/D_req {shown}, C {c:.2f}", refresh=False)
 
         def _on_step(self) -> bool:
             for info in self.locals.get("infos", [])[::n_agents]:  # robot 0 of each copy
                 self.windows.extend(info.get("windows", ()))
+            if bar is not None:
+                bar.update(self.model.num_timesteps - bar.n)
             return True
 
     return Progress()
@@ -207,12 +213,17 @@ def _checkpoint_callback(save_freq: int, out: Path, normalize: bool) -> Any:
                        name_prefix="model", save_vecnormalize=False)  # fmt: skip
 
 
-def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int = 0) -> Path:
+def train(
+    recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int = 0,
+    progress: bool = False,
+) -> Path:  # fmt: skip
     """Train ``recipe`` and write ``out/model.zip`` (see the module docstring).
 
     With ``resume`` (default) a run whose checkpoints are in ``out`` continues from the latest
     one; its recipe must be the same but for ``RESUMABLE`` fields (a larger budget trains on).
-    An interrupted run (Ctrl-C) saves a checkpoint first.
+    An interrupted run (Ctrl-C) saves a checkpoint first. A resumed run is reproducible (the
+    same checkpoint gives the same weights) but not the uninterrupted run's: its episodes
+    start afresh (docs/learning.md). ``progress`` shows a bar on stderr when it is a terminal.
 
     Returns:
         The path of ``model.zip``.
@@ -252,7 +263,8 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
     model.ccpp_recipe = recipe.as_dict()  # saved with every checkpoint and the model
     checkpoints = _checkpoint_callback(max(recipe.checkpoint_every // venv.num_envs, 1), out,
                                        recipe.normalize_reward)  # fmt: skip
-    progress = _progress_callback(recipe.n_agents, get_map(recipe.map).d_req)
+    bar = _progress_bar(recipe.total_timesteps, model.num_timesteps) if progress else None
+    progress = _progress_callback(recipe.n_agents, get_map(recipe.map).d_req, bar)
     callbacks = [checkpoints, progress]
     if recipe.cost_budget is not None:
         wrapper = venv.venv if recipe.normalize_reward else venv
@@ -273,8 +285,18 @@ def train(recipe: Recipe, out: str | Path, *, resume: bool = True, verbose: int 
         raise
     finally:
         venv.close()
+        if bar is not None:
+            bar.close()
     model.save(path)
     return path
+
+
+def _progress_bar(total: int, done: int) -> Any:
+    """A tqdm bar of agent-steps on stderr, shown only when stderr is a terminal."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=done, unit="step", desc="ccpp train",
+                disable=not sys.stderr.isatty(), file=sys.stderr, mininterval=0.5)  # fmt: skip
 
 
 def _train_job(job: tuple[dict[str, Any], str]) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import subprocess
 import sys
@@ -441,3 +442,43 @@ def test_ccpp_train_and_the_example_write_model_zip(tmp_path):
     assert (
         ccpp(["train", "--action-mode", "move", "--gamma", "2", "--out", str(tmp_path / "c")]) == 2
     )
+
+
+class _Terminal(io.StringIO):
+    """A stderr that says it is a terminal, so the progress bars show."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+def test_training_and_evaluation_show_progress_bars_on_a_terminal(tmp_path, monkeypatch):
+    terminal = _Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    recipe = default_recipe("move", **{**TINY, "episode_ticks": 200, "n_steps": 64,
+                                       "total_timesteps": 768})  # fmt: skip
+    path = train(recipe, tmp_path, progress=True)
+    evaluate(EvalSpec(str(path), map="d", n_agents=3, seed=0, ticks=300), progress=True)
+    shown = terminal.getvalue()
+    assert "ccpp train" in shown and "768/768" in shown and "D/D_req" in shown
+    assert f"{path.parent.name} map d seed 0:" in shown and "0/300 [" in shown
+    monkeypatch.setattr(sys, "stderr", io.StringIO())  # not a terminal: no bars
+    evaluate(EvalSpec(str(path), map="d", n_agents=3, seed=0, ticks=300), progress=True)
+    assert sys.stderr.getvalue() == ""
+
+
+def test_a_resumed_run_is_reproducible_from_its_checkpoint(tmp_path):
+    import shutil
+
+    import torch
+
+    recipe = default_recipe("move", **TINY)  # 192 agent-steps, a checkpoint every 96
+    half = Recipe.from_dict({**recipe.as_dict(), "total_timesteps": 96})
+    train(half, tmp_path / "a")
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    resumed = [load_policy(train(recipe, tmp_path / run)).model for run in ("a", "b")]
+    whole = load_policy(train(recipe, tmp_path / "whole")).model
+    weights = [dict(model.policy.state_dict()) for model in (*resumed, whole)]
+    for name, tensor in weights[0].items():
+        assert torch.equal(tensor, weights[1][name]), name  # the same checkpoint, the same run
+    # Not the uninterrupted run's: the resumed episodes start afresh (docs/learning.md).
+    assert any(not torch.equal(tensor, weights[2][name]) for name, tensor in weights[0].items())
