@@ -19,6 +19,7 @@ import ast
 import dataclasses
 import json
 import os
+import sqlite3
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -33,6 +34,7 @@ from ccpp_env.core.jit import announce_compilation
 from ccpp_env.diagnostics import add_diagnose
 from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import MAP_NAMES
+from ccpp_env.record import add_record
 from ccpp_env.sweep.cli import add_report, add_sweep
 from ccpp_env.trial import default_warmup, run_trial
 
@@ -140,6 +142,7 @@ COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     add_sweep,
     add_report,
     add_diagnose,
+    add_record,
 )
 #: Entry-point group through which other packages contribute subcommands (the baselines
 #: contribute ``train`` and ``evaluate``): each entry point is an ``add_<name>`` function.
@@ -184,6 +187,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except (ValueError, TypeError, DependencyNotInstalled) as error:  # they say what is wrong
+        print(f"ccpp: error: {error}", file=sys.stderr)
+        return 2
+    except sqlite3.DatabaseError as error:  # damaged past the pages a store checks on opening
+        print(f"ccpp: error: a results database cannot be read or written ({error}); check the "
+              "file given to --db or --store, or start a new one", file=sys.stderr)  # fmt: skip
+        return 2
+    except OSError as error:  # a folder or file that cannot be written (permissions, full disk)
         print(f"ccpp: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -7,8 +7,10 @@ import ast
 import dataclasses
 import inspect
 import json
+import sqlite3
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -290,3 +292,47 @@ def test_ctrl_c_ends_in_one_line_and_exit_code_130(capsys, monkeypatch):
         "interrupted; everything finished is kept (the same command resumes)"
     )
     assert "Traceback" not in err
+
+
+def _damaged_databases(folder: Path) -> dict[str, Path]:
+    """Results files damaged in the ways a disk, a copy or another program damages them."""
+    from ccpp_env.sweep import expand_grid, run_sweep
+
+    good = folder / "good.sqlite"
+    run_sweep(expand_grid("d", "pgs", "usual", seeds=2, ticks=300), good, workers=1)
+    data = good.read_bytes()
+    paths = {name: folder / f"{name}.sqlite" for name in
+             ("truncated", "garbage", "pages", "foreign")}  # fmt: skip
+    paths["truncated"].write_bytes(data[:3000])  # a copy cut short
+    paths["garbage"].write_bytes(b"not a database at all")
+    paths["pages"].write_bytes(data[:4096] + b"\xff" * (len(data) - 4096))  # damaged pages
+    with sqlite3.connect(paths["foreign"]) as connection:  # another program's trials table
+        connection.execute("CREATE TABLE trials (key TEXT PRIMARY KEY, x INTEGER)")
+    paths["directory"] = folder / "folder.sqlite"
+    paths["directory"].mkdir()
+    paths["no folder"] = folder / "missing" / "results.sqlite"
+    return paths
+
+
+DAMAGED = ("truncated", "garbage", "pages", "foreign", "directory", "no folder")
+COMMANDS = {
+    "sweep": ["sweep", "--maps", "d", "--strategies", "pgs", "--regimes", "usual", "--seeds",
+              "0-2", "--ticks", "300", "--no-progress", "--db"],
+    "report": ["report", "--out", "{out}", "--db"],
+    "evaluate": ["evaluate", "--policy", "pgs", "--map", "d", "--ticks", "300", "--store"],
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("damage", DAMAGED)
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_a_damaged_database_exits_2_with_ccpp_error(capsys, tmp_path, damage, command):
+    if command == "evaluate":
+        pytest.importorskip("stable_baselines3")
+    path = _damaged_databases(tmp_path)[damage]
+    before = path.read_bytes() if path.is_file() else None
+    argv = [a.format(out=tmp_path / "out") for a in COMMANDS[command]] + [str(path)]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ccpp: error:") and "Traceback" not in err, err
+    if damage in ("garbage", "truncated", "foreign"):
+        assert path.read_bytes() == before  # refused before anything was written

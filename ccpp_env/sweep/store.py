@@ -96,14 +96,31 @@ class ResultStore:
             raise ValueError(f"db={str(self.path)!r} is not valid: there is no such file")
         try:
             self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
-            self._db.execute("PRAGMA journal_mode=WAL")
-            self._db.execute("PRAGMA synchronous=NORMAL")
-            self._db.execute(SCHEMA)
+            damage = self._db.execute("PRAGMA quick_check(3)").fetchone()[
+                0
+            ]  # reads, writes nothing
+            missing = _missing_columns(self._db, "trials", SCHEMA)
+            if damage == "ok" and not missing:
+                self._db.execute("PRAGMA journal_mode=WAL")
+                self._db.execute("PRAGMA synchronous=NORMAL")
+                self._db.execute(SCHEMA)
         except sqlite3.DatabaseError as error:  # not a database, truncated, locked, read-only
             raise ValueError(
                 f"db={str(self.path)!r} is not valid: it cannot be used as an SQLite results "
                 f"file ({error})"
             ) from None
+        if damage != "ok":
+            self._db.close()
+            raise ValueError(
+                f"db={str(self.path)!r} is not valid: the file is damaged (SQLite's check: "
+                f"{damage}); restore it from a copy or start a new one"
+            )
+        if missing:
+            self._db.close()
+            raise ValueError(
+                f"db={str(self.path)!r} is not valid: its trials table is not a ccpp results "
+                f"table (it lacks {', '.join(missing)})"
+            )
         self.owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
         self._claiming = False  # the claims table is made by the first claim (readers need none)
 
@@ -224,3 +241,10 @@ def _claim_stands(host: str, pid: int, claimed_at: float, this_host: str) -> boo
     except PermissionError:  # alive, another user's
         return True
     return True
+
+
+def _missing_columns(db: sqlite3.Connection, table: str, schema: str) -> list[str]:
+    """The columns of ``schema``'s table that ``table`` in ``db`` lacks (another program's)."""
+    wanted = [line.split()[0] for line in schema.strip().splitlines()[1:-1]]
+    have = {row[1] for row in db.execute(f"PRAGMA table_info({table})")}
+    return [name for name in wanted if name not in have] if have else []
