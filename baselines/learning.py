@@ -264,13 +264,13 @@ def train(
     checkpoints = _checkpoint_callback(max(recipe.checkpoint_every // venv.num_envs, 1), out,
                                        recipe.normalize_reward)  # fmt: skip
     bar = _progress_bar(recipe.total_timesteps, model.num_timesteps) if progress else None
-    progress = _progress_callback(recipe.n_agents, get_map(recipe.map).d_req, bar)
-    callbacks = [checkpoints, progress]
+    tracker = _progress_callback(recipe.n_agents, get_map(recipe.map).d_req, bar)
+    callbacks = [checkpoints, tracker]
     if recipe.cost_budget is not None:
         wrapper = venv.venv if recipe.normalize_reward else venv
         c_ref = ModelConfig(n_agents=recipe.n_agents).c_reference
         d_req = get_map(recipe.map).d_req or math.inf
-        callbacks.append(multiplier_callback(wrapper, progress, recipe.cost_budget,
+        callbacks.append(multiplier_callback(wrapper, tracker, recipe.cost_budget,
                                              recipe.multiplier_lr, c_ref, d_req,
                                              out / "learning_curve.csv"))  # fmt: skip
     try:
@@ -280,8 +280,8 @@ def train(
         )  # fmt: skip
         _save(model, venv, out, model.num_timesteps, recipe.normalize_reward)  # resumable
     except KeyboardInterrupt:  # keep every finished update; the open rollout is dropped
-        model.num_timesteps = progress.steps
-        _save(model, venv, out, progress.steps, recipe.normalize_reward)
+        model.num_timesteps = tracker.steps
+        _save(model, venv, out, tracker.steps, recipe.normalize_reward)
         raise
     finally:
         venv.close()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
@@ -28,10 +29,7 @@ def imports_of(path: Path) -> set[str]:
 
 
 def allowed(name: str, prefixes: set[str]) -> bool:
-    stdlib = name.split(".")[0] in {"__future__", "typing", "enum", "collections", "hashlib",
-                                    "os", "pathlib", "math", "numbers", "dataclasses",
-                                    "argparse", "ast", "inspect", "textwrap", "functools",
-                                    "sys"}  # fmt: skip
+    stdlib = name.split(".")[0] in sys.stdlib_module_names
     return stdlib or any(name == p or name.startswith(p + ".") for p in prefixes)
 
 

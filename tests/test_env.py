@@ -19,6 +19,7 @@ from pettingzoo.test import (
 
 import ccpp_env
 from ccpp_env.envs import Action
+from ccpp_env.envs.rendering import frame_shape
 
 WALLED = "#######\n#rr.gg#\n#.#B#r#\n#g....#\n#######"
 CONFIGS = {
@@ -318,11 +319,11 @@ def test_bad_arguments_name_themselves(kwargs, error, match):
 def test_render_modes_return_a_picture():
     env = ccpp_env.parallel_env(map_str=WALLED, n_agents=2, render_mode="rgb_array")
     env.reset(seed=0)
-    image = env.render()
-    assert image.shape == (5 * 4, 7 * 4, 3) and image.dtype == np.uint8
+    image = env.render()  # status strip, floor, base bay and legend (tests/test_rendering.py)
+    assert image.shape == frame_shape(5, 7, 2) and image.dtype == np.uint8
     text = ccpp_env.parallel_env(map_str=WALLED, n_agents=2, render_mode="ansi")
     text.reset(seed=0)
-    assert text.render().splitlines()[2] == "#.#2#.#"  # both robots on the base
+    assert text.render().splitlines()[3] == "#.#2#.#"  # both robots on the base
 
 
 def test_docstring_example_runs():
@@ -347,7 +348,7 @@ def test_an_episode_records_as_a_gif(tmp_path):
     import imageio.v2 as imageio
 
     frames = imageio.mimread(path)  # identical consecutive frames are merged in a GIF
-    assert 2 <= len(frames) <= 13 and frames[0].shape[:2] == (20, 28)
+    assert 2 <= len(frames) <= 13 and frames[0].shape[:2] == frame_shape(5, 7, 2)[:2]
     with pytest.raises(ValueError, match="must end in .gif or .mp4"):
         ccpp_env.envs.save_animation(frames, tmp_path / "x.avi")
 

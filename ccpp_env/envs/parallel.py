@@ -25,7 +25,7 @@ from ccpp_env.envs.copies import (
     Status,
 )
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
-from ccpp_env.envs.rendering import ansi_frame, rgb_frame
+from ccpp_env.envs.rendering import FrameStatus, ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map
 from ccpp_env.planning.codes import Action, Choice, Controller, Gain
 from ccpp_env.simulation import Episode, build_static, new_episode, warm_start
@@ -521,19 +521,25 @@ class CCPPEnv(ParallelEnv):
 
     # ---------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | str | None:
-        """Render the current tick in ``render_mode`` (``human`` prints the ANSI frame)."""
+        """Render the current tick in ``render_mode`` (``human`` prints the ANSI frame).
+
+        Frames show the tick, the last closed window's D and C (``infos[agent]["D"]``, ``["C"]``)
+        and D_req; the ``rgb_array`` frame adds the base bay and a legend (docs/rendering.md).
+        """
         if self.render_mode is None:
             gymnasium.logger.warn("render() without a render_mode; pass render_mode=...")
             return None
         positions = self.world.agents["position"]
         args = (self.grid_map.floor, self.graph.rc, self.episode.dirt.amount, self.grid_map.base)
+        d_req = None if self.d_req is None else float(self.d_req)
+        status = FrameStatus(self.tick, *self._last_window, d_req)  # the infos' tick, D and C
         if self.render_mode == "rgb_array":
             battery = self.world.agents["battery"] / self.config.b_max
-            return rgb_frame(*args, positions, np.clip(battery, 0.0, 1.0))
-        frame = ansi_frame(*args, positions)
+            return rgb_frame(*args, positions, np.clip(battery, 0.0, 1.0), status=status)
+        frame = ansi_frame(*args, positions, status)
         if self.render_mode == "ansi":
             return frame
-        print(f"tick {self.tick}\n{frame}\n")
+        print(f"{frame}\n")
         return None
 
     def close(self) -> None:

@@ -162,7 +162,11 @@ class ResultStore:
             held = self._db.execute(
                 "SELECT owner, host, pid, claimed_at FROM claims WHERE key = ?", (key,)
             ).fetchone()
-            if held is not None and held[0] != self.owner and _claim_stands(*held[1:], host):
+            if (
+                held is not None
+                and held[0] != self.owner
+                and _claim_stands(held[1], held[2], held[3], host)
+            ):
                 return False
             self._db.execute(
                 "INSERT OR REPLACE INTO claims VALUES (?, ?, ?, ?, ?)",
