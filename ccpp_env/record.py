@@ -33,7 +33,7 @@ MAX_FRAME_BYTES = 2**30
 POLICIES = ("scripted", "random")
 
 #: (the nodes' rows and columns, the episode, B_max, the status) -> a frame.
-Draw = Callable[[np.ndarray, Episode, float, FrameStatus], np.ndarray]
+Draw = Callable[[np.ndarray, Episode, FrameStatus], np.ndarray]
 
 
 def add_record(commands: argparse._SubParsersAction) -> None:
@@ -133,9 +133,9 @@ def record_command(args: argparse.Namespace) -> int:
         )
     text = False if args.no_text else None
 
-    def draw(rc: np.ndarray, episode: Episode, b_max: float, status: FrameStatus) -> np.ndarray:
+    def draw(rc: np.ndarray, episode: Episode, status: FrameStatus) -> np.ndarray:
         agents = episode.world.agents
-        battery = np.clip(agents["battery"] / b_max, 0.0, 1.0)
+        battery = np.clip(agents["battery"] / agents["b_max"], 0.0, 1.0)
         return rgb_frame(grid_map.floor, rc, episode.dirt.amount, grid_map.base,
                          agents["position"], battery, cell, status=status, text=text)  # fmt: skip
 
@@ -175,7 +175,7 @@ def _scripted(
         if tick:
             sim.run(every)
         status = FrameStatus(sim.t, *_last_window(sim.episode), sim.d_req)
-        yield draw(rc, sim.episode, config.b_max, status)
+        yield draw(rc, sim.episode, status)
 
 
 def _random(
@@ -195,4 +195,4 @@ def _random(
         if tick % every == 0:
             info = infos[agents[0]]
             status = FrameStatus(info["tick"], info["D"], info["C"], d_req)
-            yield draw(env.graph.rc, env.episode, env.config.b_max, status)
+            yield draw(env.graph.rc, env.episode, status)

@@ -51,7 +51,6 @@ def build_static(
     if controller is not None:  # the caller decides: Return checks asked, no scripted saving
         params = params._replace(controller=int(controller), use_return=True, use_wait=False,
                                  dock=False)  # fmt: skip
-    battery = Battery(float(config.b_max), float(config.b_cons), float(config.k_charge))
     routes = no_routes()
     if params.controller == Controller.TOURS:
         if d_req is None:
@@ -66,7 +65,7 @@ def build_static(
                 stacklevel=2,
             )
         routes = plan.routes
-    return Static(graph, build_class_rows(graph), params, battery, routes)
+    return Static(graph, build_class_rows(graph), params, routes)
 
 
 #: The most robot-node pairs an episode holds (each robot's visited nodes: 5 bytes a pair).
@@ -87,12 +86,17 @@ def check_sizes(graph: Graph, config: ModelConfig) -> None:
             f"it has visited ({5 * n * m / 2**30:,.1f} GiB for the fleet); at most "
             f"{MAX_ROBOT_NODES // m:,} robots on this map"
         )
-    if config.b_cons > config.b_max:
+    battery = robot_batteries(config)
+    b_max, b_cons = np.asarray(battery.b_max), np.asarray(battery.b_cons)
+    stuck = np.flatnonzero(b_cons > b_max)
+    if stuck.size:
+        i = int(stuck[0])
         raise ValueError(
-            f"b_cons={config.b_cons} is not valid with b_max={config.b_max}: a single move "
-            "would cost more than a full battery, so no robot could ever leave the base"
+            f"b_cons={_robot_value(config.b_cons, i)} is not valid with "
+            f"b_max={_robot_value(config.b_max, i)}{_of_robot(config, i)}: a single move would "
+            "cost more than a full battery, so the robot could never leave the base"
         )
-    reach = config.b_max / (2 * config.b_cons)  # out and back on one charge
+    reach = float((b_max / (2 * b_cons)).max())  # out and back on one charge, the best robot
     beyond = int(((distances_from(graph, graph.base) > reach) & (graph.p > 0)).sum())
     if beyond:
         warnings.warn(
@@ -103,12 +107,30 @@ def check_sizes(graph: Graph, config: ModelConfig) -> None:
         )
 
 
-def initial_batteries(config: ModelConfig) -> np.ndarray:
-    """b^i(0): all full, or staggered as B_max (n - i) / n [recon]."""
+def robot_batteries(config: ModelConfig) -> Battery:
+    """B^i of every robot as (n,) float64 arrays (a fleet-wide value repeated)."""
     n = config.n_agents
+    return Battery(*(
+        np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
+        for value in (config.b_max, config.b_cons, config.k_charge)
+    ))  # fmt: skip
+
+
+def _robot_value(value: object, i: int) -> object:
+    return value[i] if isinstance(value, tuple) else value
+
+
+def _of_robot(config: ModelConfig, i: int) -> str:
+    per_robot = any(isinstance(v, tuple) for v in (config.b_max, config.b_cons))
+    return f" for robot {i}" if per_robot else ""
+
+
+def initial_batteries(config: ModelConfig) -> np.ndarray:
+    """b^i(0): all full, or staggered as B_max^i (n - i) / n [recon]."""
+    n, b_max = config.n_agents, np.asarray(robot_batteries(config).b_max)
     if config.initial_battery == "full":
-        return np.full(n, config.b_max)
-    return config.b_max * (n - np.arange(n)) / n
+        return b_max
+    return b_max * (n - np.arange(n)) / n
 
 
 def new_episode(
@@ -130,7 +152,7 @@ def new_episode(
     graph, n = static.graph, config.n_agents
     m = graph.p.shape[0]
     return Episode(
-        world=init_world(n, m, graph.base, initial_batteries(config)),
+        world=init_world(n, m, graph.base, initial_batteries(config), robot_batteries(config)),
         dirt=init_dirt(graph.p, rng),
         order=init_visit_order(np.sqrt(graph.p) if config.pgs_weight == "sqrt_p" else graph.p),
         fleet=init_fleet(n, graph.base, static.params, config.q_init),
@@ -186,7 +208,7 @@ def advance(
         (ticks completed, agents awaiting a choice).
     """
     static, episode, rng = borrow(static), borrow(episode), borrow(rng)
-    graph, rows, params, battery, _ = static
+    graph, rows, params, _ = static
     world, dirt, order, fleet, metrics, control, _, _ = episode
     played = 0
     while True:
@@ -200,7 +222,7 @@ def advance(
         waiting = plan_fleet(t, static, episode, rng)
         if waiting > 0:
             return played, waiting
-        energy = step_world(world, dirt, order, battery, control.kinds, control.nodes, t)
+        energy = step_world(world, dirt, order, control.kinds, control.nodes, t)
         record_tick(fleet, world, params)
         accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
         excess = max(0.0, dirt.counters[REMAINING] / params.d_req - 1.0)  # 0 for d_req = inf

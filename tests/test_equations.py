@@ -214,9 +214,9 @@ def test_sample_gap_is_geometric():
 
 
 # ------------------------------------------------------------------- eqs. (3)-(5)
-def small_world(n_agents, battery=2700.0, positions=None):
+def small_world(n_agents, battery=2700.0, positions=None, robot=BATTERY):
     _, g = build(SMALL)
-    world = init_world(n_agents, len(g.p), g.base, np.full(n_agents, battery))
+    world = init_world(n_agents, len(g.p), g.base, np.full(n_agents, battery), robot)
     if positions is not None:
         world.agents["position"] = positions
     return world, init_dirt(g.p, np.random.default_rng(0)), init_visit_order(g.p)
@@ -228,10 +228,10 @@ def put_dirt(dirt, v, k):
     dirt.counters[REMAINING] += k
 
 
-def step(state, kinds, targets, t, battery=BATTERY):
+def step(state, kinds, targets, t):
     world, dirt, order = state
     kinds, targets = np.array(kinds, dtype=np.int64), np.array(targets, dtype=np.int64)
-    return step_world(world, dirt, order, battery, kinds, targets, t)
+    return step_world(world, dirt, order, kinds, targets, t)
 
 
 def test_eq3_eq5_moving_costs_b_cons_staying_and_charging_cost_zero():
@@ -249,15 +249,23 @@ def test_eq3_eq5_moving_costs_b_cons_staying_and_charging_cost_zero():
 )
 def test_eq4_charge_adds_one_over_k_and_caps_at_b_max(b_max, k_charge, b0, ticks):
     # full after k_charge (B_max - b) ticks: 2*1.5 = 3, 4*3 = 12, ceil(0.25) = 1 (capped)
-    state = small_world(1, battery=b0)
-    battery, n = Battery(b_max, 3.0, k_charge), 0
+    state, n = small_world(1, battery=b0, robot=Battery(b_max, 3.0, k_charge)), 0
     while state[0].agents[0].battery < b_max:
         n += 1
-        assert step(state, [Act.CHARGE], [0], n, battery) == 0.0
+        assert step(state, [Act.CHARGE], [0], n) == 0.0
         assert state[0].agents[0].battery == min(b_max, b0 + n / k_charge)
     assert n == ticks
-    step(state, [Act.CHARGE], [0], n + 1, battery)
+    step(state, [Act.CHARGE], [0], n + 1)
     assert state[0].agents[0].battery == b_max
+
+
+def test_each_robot_moves_and_charges_with_its_own_battery():
+    robots = Battery(np.array([10.0, 100.0]), np.array([1.0, 4.0]), np.array([1.0, 0.5]))
+    world = (state := small_world(2, battery=5.0, robot=robots))[0]
+    assert step(state, [Act.MOVE, Act.MOVE], [1, 1], 1) == 5.0  # B_cons 1 and 4, eqs. (3), (5)
+    assert list(world.agents["battery"]) == [4.0, 1.0]
+    step(state, [Act.CHARGE, Act.CHARGE], [1, 1], 2)  # 1 / k_charge: 1 and 2, eq. (4)
+    assert list(world.agents["battery"]) == [5.0, 3.0]
 
 
 def test_charge_cleans_the_base_rest_does_not_clean():
@@ -524,9 +532,14 @@ def test_can_reach_boundary():
     _, g = build(WALLED)
     # (0,1)=1 -> (0,4)=3 is 7 around the wall, (0,4) -> base 8: need 3 * 15 = 45
     assert distance(g, 1, 3) == 7 and distance(g, 3, g.base) == 8
-    assert can_reach(g, 45.0, 3.0, 1, 3)
-    assert not can_reach(g, 44.5, 3.0, 1, 3)
-    assert can_reach(g, 0.0, 3.0, 0, 0)
+    robot = init_world(1, len(g.p), g.base, np.array([45.0])).agents[0]
+    assert can_reach(g, robot, 1, 3)
+    robot.battery = 44.5
+    assert not can_reach(g, robot, 1, 3)
+    robot.battery = 0.0
+    assert can_reach(g, robot, 0, 0)
+    robot.home, robot.battery = 3, 21.0  # another home: 7 out, 0 back, 3 * 7 = 21
+    assert can_reach(g, robot, 1, 3)
 
 
 # ------------------------------------------------------------------ eqs. (9)-(13)

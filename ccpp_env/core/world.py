@@ -25,7 +25,9 @@ class Act(IntEnum):
     REST = 2  #: stay without cleaning and without energy (Wait, docking)
 
 
-#: Per agent: v^i(t), b^i(t), L_t(i) and E_t(i) of the last tick, distinct nodes visited.
+#: Per agent: v^i(t), b^i(t), L_t(i) and E_t(i) of the last tick, distinct nodes visited, and
+#: the robot's own B^i = (B_max, B_cons, k_charge) and home base (Sec. 3.2: "can be
+#: independent of i").
 AGENT_DTYPE = record_dtype(
     [
         ("position", np.int64),
@@ -33,6 +35,10 @@ AGENT_DTYPE = record_dtype(
         ("vacuumed", np.int64),
         ("energy", np.float64),
         ("n_visited", np.int64),
+        ("b_max", np.float64),
+        ("b_cons", np.float64),
+        ("k_charge", np.float64),
+        ("home", np.int64),
     ]
 )
 
@@ -56,11 +62,18 @@ class World(NamedTuple):
 
 
 class Battery(NamedTuple):
-    """B^i = (B_max, B_cons, k_charge), the same for every agent (Sec. 3.2, Table: 2700, 3, 1)."""
+    """B^i = (B_max, B_cons, k_charge): one value for the fleet or an (n,) array, one per robot.
 
-    b_max: float
-    b_cons: float
-    k_charge: float
+    The paper's are the same for every agent (Sec. 3.2: 2700, 3, 1).
+    """
+
+    b_max: float | np.ndarray
+    b_cons: float | np.ndarray
+    k_charge: float | np.ndarray
+
+
+#: The paper's battery (Sec. 3.2).
+PAPER_BATTERY = Battery(2700.0, 3.0, 1.0)
 
 
 @inline_kernel
@@ -73,11 +86,22 @@ def _note_visit(
         agent.n_visited += 1
 
 
-def init_world(n_agents: int, n_nodes: int, base: int, initial_battery: np.ndarray) -> World:
-    """Return tick 0: every agent at the base with the given batteries, nothing cleaned yet."""
+def init_world(
+    n_agents: int,
+    n_nodes: int,
+    home: int | np.ndarray,
+    initial_battery: np.ndarray,
+    battery: Battery = PAPER_BATTERY,
+) -> World:
+    """Return tick 0: every agent at its home base with the given charge, nothing cleaned yet.
+
+    ``home`` is one base for the fleet or an (n,) array; ``battery`` the robots' B^i.
+    """
     agents = np.zeros(n_agents, dtype=AGENT_DTYPE)
-    agents["position"] = base
+    agents["home"] = home
+    agents["position"] = agents["home"]
     agents["battery"] = initial_battery
+    agents["b_max"], agents["b_cons"], agents["k_charge"] = battery
     world = World(
         clock=np.zeros(1, dtype=np.int64),
         agents=agents,
@@ -86,7 +110,7 @@ def init_world(n_agents: int, n_nodes: int, base: int, initial_battery: np.ndarr
         visited_list=np.zeros((n_agents, n_nodes), dtype=np.int32),
     )
     for i in range(n_agents):
-        _note_visit(world.visited, world.visited_list, world.agents[i], i, base)
+        _note_visit(world.visited, world.visited_list, world.agents[i], i, agents[i]["home"])
     return world
 
 
@@ -95,7 +119,6 @@ def step_world(
     world: World,
     dirt: DirtState,
     order: VisitOrder,
-    battery: Battery,
     kinds: np.ndarray,
     targets: np.ndarray,
     t: int,
@@ -106,7 +129,6 @@ def step_world(
         world: the world, updated in place; ``world.clock`` becomes t.
         dirt: the dirt, cleaned in place.
         order: the visit order, updated for every cleaned node.
-        battery: the battery parameters.
         kinds: (n,) ``Act`` per agent.
         targets: (n,) the node each ``Act.MOVE`` goes to (a neighbour or the agent's own node).
         t: the tick being played.
@@ -129,12 +151,12 @@ def step_world(
         if kind == Act.MOVE:
             if targets[i] != agent.position:
                 agent.position = targets[i]
-                agent.battery -= battery.b_cons  # eq. (3)
-                agent.energy = battery.b_cons  # eq. (5): moving costs B_cons
-                total_energy += battery.b_cons
+                agent.battery -= agent.b_cons  # eq. (3), with the robot's own B_cons
+                agent.energy = agent.b_cons  # eq. (5): moving costs B_cons
+                total_energy += agent.b_cons
         elif kind == Act.CHARGE:
             # eq. (4): a full charge from b takes k_charge (B_max - b) ticks.
-            agent.battery = min(battery.b_max, agent.battery + 1.0 / battery.k_charge)
+            agent.battery = min(agent.b_max, agent.battery + 1.0 / agent.k_charge)
         if kind != Act.REST:
             v = agent.position
             _note_visit(visited, visited_list, agent, i, v)

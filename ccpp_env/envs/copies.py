@@ -109,9 +109,9 @@ def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
     graph, world, fleet = sim.graph, episode.world, episode.fleet
     moves = sim.params.controller == Controller.MOVES
     if moves:
-        fill_move_masks(graph, world, fleet, sim.battery, copy.masks)
+        fill_move_masks(graph, world, fleet, copy.masks)
     else:
-        fill_choice_masks(world, fleet, graph.base, sim.battery.b_max, copy.masks)
+        fill_choice_masks(world, fleet, copy.masks)
     copy.status[Status.TICK] = world.clock[0]
     copy.status[Status.WINDOWS] = episode.metrics.window[0].n_closed
     copy.status[Status.DIRT] = episode.dirt.counters[REMAINING]

@@ -48,9 +48,8 @@ def observation_size(radius: int, coarse: int) -> int:
 
 
 class ObsParams(NamedTuple):
-    """Scalars of the observation: B_max, D_req (inf: none), N_range, T_s, the window radius."""
+    """Scalars of the observation: D_req (inf: none), N_range, T_s, the window radius."""
 
-    b_max: float
     d_req: float
     n_range: int
     t_s: int
@@ -118,7 +117,7 @@ def observe(
         borrow(fleet),
         borrow(coarse_map),
     )
-    b_max, d_req, n_range, t_s, radius = params
+    d_req, n_range, t_s, radius = params
     height, width = graph.node_index.shape
     t = world.clock[0]
     n = world.agents.shape[0]
@@ -144,9 +143,9 @@ def observe(
         r0, c0 = graph.rc[pos, 0], graph.rc[pos, 1]
         row[Scalar.ROW] = r0 / max(height - 1, 1)
         row[Scalar.COL] = c0 / max(width - 1, 1)
-        row[Scalar.BATTERY] = agent.battery / b_max
+        row[Scalar.BATTERY] = agent.battery / agent.b_max  # the robot's own B_max
         row[Scalar.CHARGING] = planner.mode == Mode.CHARGING
-        row[Scalar.AT_BASE] = pos == graph.base
+        row[Scalar.AT_BASE] = pos == agent.home
         row[Scalar.HOMING] = planner.mode == Mode.TRAVEL and planner.trip_kind != Trip.PATROL
         ev = estimate_requirement(
             world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, n_range, rng,

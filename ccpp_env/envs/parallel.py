@@ -220,10 +220,7 @@ class CCPPEnv(ParallelEnv):
                 controller=Controller.MOVES if moves else Controller.EXTERNAL,
                 sequential=s.sequential_decisions,
             ),
-            obs=ObsParams(
-                float(self.config.b_max), d_req, self.config.n_range, self.config.t_s,
-                s.obs_radius,
-            ),
+            obs=ObsParams(d_req, self.config.n_range, self.config.t_s, s.obs_radius),
             reward=self.reward_params(),
             max_ticks=self.start_tick + self.max_ticks,  # on the simulation's clock
         )  # fmt: skip
@@ -513,7 +510,7 @@ class CCPPEnv(ParallelEnv):
             [
                 rc[:, 0] / max(grid.height - 1, 1),
                 rc[:, 1] / max(grid.width - 1, 1),
-                agents["battery"] / self.config.b_max,
+                agents["battery"] / agents["b_max"],
             ],
             axis=1,
         )
@@ -534,7 +531,7 @@ class CCPPEnv(ParallelEnv):
         d_req = None if self.d_req is None else float(self.d_req)
         status = FrameStatus(self.tick, *self._last_window, d_req)  # the infos' tick, D and C
         if self.render_mode == "rgb_array":
-            battery = self.world.agents["battery"] / self.config.b_max
+            battery = self.world.agents["battery"] / self.world.agents["b_max"]
             return rgb_frame(*args, positions, np.clip(battery, 0.0, 1.0), status=status)
         frame = ansi_frame(*args, positions, status)
         if self.render_mode == "ansi":

@@ -90,11 +90,11 @@ def _decide(i: int, now: int, static: Static, episode: Episode, rng: np.random.G
         choice, preset = take_choice(planner, i, control, checkpoint=False)
         if choice == NO_CHOICE:
             return Phase.AWAITING
-        at_base = pos == graph.base
+        at_base = pos == agent.home
         if choice == Choice.WAIT and at_base:
             if start_rest(planner, fleet.stats, i, Check.WAIT, params.t_wait, params):
                 return Phase.PLANNED
-        if choice == Choice.RETURN and at_base and agent.battery < params.b_max:
+        if choice == Choice.RETURN and at_base and agent.battery < agent.b_max:
             return _charge(planner, control, i)
         legal_return = choice == Choice.RETURN and not at_base
         if not (is_strategy_choice(choice) or legal_return):
@@ -117,11 +117,11 @@ def _decide(i: int, now: int, static: Static, episode: Episode, rng: np.random.G
             planner.rest_run = 0  # docking refused by max_rest: decide afresh
             pending = Check.NONE
         kind = Trip.PATROL
-        if not can_reach(graph, agent.battery, params.b_cons, pos, target):
-            target, kind = graph.base, Trip.HOME_BATTERY
+        if not can_reach(graph, agent, pos, target):
+            target, kind = agent.home, Trip.HOME_BATTERY
     planner.rest_run = 0
     if target == pos:  # only at the base, when nothing is reachable even from there
-        if agent.battery < params.b_max:
+        if agent.battery < agent.b_max:
             return _charge(planner, control, i)
         fleet.stats[i, Stat.REST_TICKS] += 1
         return Phase.PLANNED
@@ -134,11 +134,11 @@ def _checkpoint(
     i: int, now: int, static: Static, episode: Episode, rng: np.random.Generator
 ) -> int:
     """The Return check after every T_check ticks of moving (Sec. 4.3.1)."""
-    graph, params = static.graph, static.params
+    params = static.params
     world, fleet, control = episode.world, episode.fleet, episode.control
     agent, planner = world.agents[i], fleet.planners[i]
     external = params.controller == Controller.EXTERNAL
-    low = agent.battery < params.k_return * params.b_max
+    low = agent.battery < params.k_return * agent.b_max
     choice, preset = NO_CHOICE, -1
     if external and low:
         choice, preset = take_choice(planner, i, control, checkpoint=True)
@@ -151,7 +151,7 @@ def _checkpoint(
         start_trip(planner, fleet, i, target, strategy, kind)
     elif not external and low and scripted_return(i, now, static, episode, rng):
         fleet.stats[i, Stat.RETURNS] += 1
-        planner.target = graph.base
+        planner.target = agent.home
         planner.trip_kind = Trip.HOME_RETURN
     if planner.target == agent.position:  # a Return from the base itself: charge now
         return _charge_home(planner, control, i, params)
@@ -197,7 +197,7 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
         agent, planner = world.agents[i], fleet.planners[i]
         control.kinds[i], control.nodes[i] = Act.REST, agent.position
         control.planned[i] = True
-        if planner.mode == Mode.CHARGING and agent.battery < params.b_max:
+        if planner.mode == Mode.CHARGING and agent.battery < agent.b_max:
             control.kinds[i] = Act.CHARGE  # charging on, eq. (4)
             continue
         if planner.mode == Mode.RESTING and planner.rest_left > 0:

@@ -162,7 +162,7 @@ def scripted_decision(
     """
     if pending == Check.DOCK_NOW:
         return -1, -1, Check.DOCK
-    graph, rows, params, _, _ = static
+    graph, rows, params, _ = static
     world, order, fleet = episode.world, episode.order, episode.fleet
     agent, planner = world.agents[i], fleet.planners[i]
     strategy = params.controller
@@ -172,8 +172,8 @@ def scripted_decision(
         strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params, rng
     )
     checked = target
-    if not can_reach(graph, agent.battery, params.b_cons, agent.position, target):
-        checked = graph.base
+    if not can_reach(graph, agent, agent.position, target):
+        checked = agent.home
     if pending == Check.NONE or checked == agent.position:
         return strategy, target, Check.NONE
     if wants_to_save(i, now, checked, pending, static, episode, rng):
@@ -275,11 +275,11 @@ def external_target(
     A ``preset`` target (>= 0) is one the caller already chose with this strategy (to test
     Wait on it first, as the paper's agent does); else the strategy chooses now.
     """
-    graph, rows, params, _, _ = static
+    graph, rows, params, _ = static
     world = episode.world
     agent, planner = world.agents[i], episode.fleet.planners[i]
     if choice == Choice.RETURN:
-        return -1, graph.base, Trip.HOME_RETURN
+        return -1, agent.home, Trip.HOME_RETURN
     strategy = choice - CHOICE_OF_STRATEGY
     target = preset
     if target < 0:
@@ -287,8 +287,8 @@ def external_target(
             strategy, i, now, graph, rows, world.agents, world.t_visit, episode.order, planner,
             params, rng,
         )  # fmt: skip
-    if not can_reach(graph, agent.battery, params.b_cons, agent.position, target):
-        return strategy, graph.base, Trip.HOME_BATTERY
+    if not can_reach(graph, agent, agent.position, target):
+        return strategy, agent.home, Trip.HOME_BATTERY
     return strategy, target, Trip.PATROL
 
 
@@ -312,9 +312,7 @@ def is_strategy_choice(choice: int) -> bool:
 
 
 @kernel
-def fill_choice_masks(
-    world: World, fleet: Fleet, base: int, b_max: float, masks: np.ndarray
-) -> None:
+def fill_choice_masks(world: World, fleet: Fleet, masks: np.ndarray) -> None:
     """Legal ``Choice`` (1) per agent into ``masks`` (n, len(Choice)) int8.
 
     Robots not awaiting a choice may only NOOP; at a checkpoint NOOP keeps the trip, WAIT is
@@ -323,12 +321,12 @@ def fill_choice_masks(
     masks[:] = 0
     for i in range(world.agents.shape[0]):
         planner, agent = fleet.planners[i], world.agents[i]
-        at_base = agent.position == base
+        at_base = agent.position == agent.home
         if not planner.awaiting:
             masks[i, Choice.NOOP] = 1
             continue
         masks[i, Choice.NOOP] = planner.checkpoint  # at a checkpoint: keep going
         for choice in range(Choice.R, Choice.BNPS + 1):
             masks[i, choice] = 1
-        masks[i, Choice.RETURN] = not at_base or agent.battery < b_max
+        masks[i, Choice.RETURN] = not at_base or agent.battery < agent.b_max
         masks[i, Choice.WAIT] = at_base and not planner.checkpoint

@@ -12,7 +12,7 @@ from ccpp_env.core.dirt import DirtState
 from ccpp_env.core.graph import Graph
 from ccpp_env.core.metrics import Metrics
 from ccpp_env.core.visit_order import VisitOrder
-from ccpp_env.core.world import Battery, World
+from ccpp_env.core.world import World
 from ccpp_env.planning.fleet import CheckLog, Control, Fleet, PlanParams
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.tours import Crews, Routes
@@ -25,14 +25,12 @@ class Static(NamedTuple):
         graph: the graph and its P_v.
         rows: the graph's nodes by dirt class and row (BNPS).
         params: the planners' parameters (their ``controller`` says who decides).
-        battery: (B_max, B_cons, k_charge).
         routes: the centralised planner's walks and slots (empty for other controllers).
     """
 
     graph: Graph
     rows: ClassRows
     params: PlanParams
-    battery: Battery
     routes: Routes
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
-from ccpp_env.core.world import Act, Battery, World
+from ccpp_env.core.world import Act, World
 from ccpp_env.planning.codes import FIRST_MOVE, Action, Mode, Trip
 from ccpp_env.planning.decisions import finish_charge, start_trip
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
@@ -23,8 +23,8 @@ from ccpp_env.planning.paths import next_step
 
 
 @inline_kernel
-def _move_is_safe(graph: Graph, battery: float, b_cons: float, u: int) -> bool:
-    return battery - b_cons >= b_cons * distance(graph, u, graph.base)
+def _move_is_safe(graph: Graph, agent: np.record, u: int) -> bool:
+    return agent.battery - agent.b_cons >= agent.b_cons * distance(graph, u, agent.home)
 
 
 @kernel
@@ -42,14 +42,13 @@ def plan_moves(
     The loop body is written out, not called per agent: a call that takes the state tuples
     costs more than the plan itself.
     """
-    base = graph.base
     for i in range(world.agents.shape[0]):
         agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
-        pos = agent.position
+        pos, base = agent.position, agent.home
         control.planned[i] = True
         control.kinds[i], control.nodes[i] = Act.MOVE, pos
         if planner.mode == Mode.DECIDE:
-            if pos != base and agent.battery <= params.b_cons * distance(graph, pos, base):
+            if pos != base and agent.battery <= agent.b_cons * distance(graph, pos, base):
                 start_trip(planner, fleet, i, base, -1, Trip.HOME_BATTERY)
             elif action == Action.RETURN:
                 if pos != base:
@@ -59,7 +58,7 @@ def plan_moves(
         if planner.mode == Mode.TRAVEL and pos == base:
             planner.mode = Mode.CHARGING
         if planner.mode == Mode.CHARGING:
-            if agent.battery < params.b_max:
+            if agent.battery < agent.b_max:
                 control.kinds[i] = Act.CHARGE
                 continue
             finish_charge(i, planner, fleet, params)  # the policy drives again next tick
@@ -71,16 +70,14 @@ def plan_moves(
             continue
         if Action.NORTH <= action <= Action.EAST:
             u = graph.neighbours[pos, action - FIRST_MOVE]
-            if u >= 0 and _move_is_safe(graph, agent.battery, params.b_cons, u):
+            if u >= 0 and _move_is_safe(graph, agent, u):
                 control.nodes[i] = u
         elif action == Action.WAIT and pos == base:
             control.kinds[i] = Act.REST
 
 
 @kernel
-def fill_move_masks(
-    graph: Graph, world: World, fleet: Fleet, battery: Battery, masks: np.ndarray
-) -> None:
+def fill_move_masks(graph: Graph, world: World, fleet: Fleet, masks: np.ndarray) -> None:
     """Write each agent's legal ``Action`` (1) into ``masks`` (n, len(Action)) int8."""
     masks[:] = 0
     for i in range(world.agents.shape[0]):
@@ -91,7 +88,7 @@ def fill_move_masks(
         pos = agent.position
         for k in range(4):
             u = graph.neighbours[pos, k]
-            if u >= 0 and _move_is_safe(graph, agent.battery, battery.b_cons, u):
+            if u >= 0 and _move_is_safe(graph, agent, u):
                 masks[i, FIRST_MOVE + k] = 1
-        masks[i, Action.RETURN] = pos != graph.base or agent.battery < battery.b_max
-        masks[i, Action.WAIT] = pos == graph.base
+        masks[i, Action.RETURN] = pos != agent.home or agent.battery < agent.b_max
+        masks[i, Action.WAIT] = pos == agent.home

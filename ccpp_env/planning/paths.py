@@ -75,7 +75,10 @@ def planned_path_dirt(
 
 
 @inline_kernel
-def can_reach(graph: Graph, b: float, b_cons: float, pos: int, target: int) -> bool:
-    """Battery check before every path: b >= B_cons (d(v, v_tar) + d(v_tar, v_base)) [recon]."""
-    need = distance(graph, pos, target) + distance(graph, target, graph.base)
-    return b >= b_cons * need
+def can_reach(graph: Graph, agent: np.record, pos: int, target: int) -> bool:
+    """Battery check before every path: b >= B_cons (d(v, v_tar) + d(v_tar, v_base)) [recon].
+
+    With the robot's own battery, B_cons and home base (``AGENT_DTYPE``).
+    """
+    need = distance(graph, pos, target) + distance(graph, target, agent.home)
+    return agent.battery >= agent.b_cons * need
