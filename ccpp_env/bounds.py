@@ -141,6 +141,11 @@ def energy_lower_bound(
     config = config if config is not None else ModelConfig(n_agents=n_agents)
     if config.n_agents != n_agents:
         raise ValueError(f"n_agents={n_agents} differs from config.n_agents={config.n_agents}")
+    if config.heterogeneous and (standing or kind != "visit_rate"):
+        raise ValueError(
+            f"kind={kind!r}, standing={standing} is not valid for a fleet of different "
+            "batteries: only kind='visit_rate' without standing covers one"
+        )
     if d_req is None:
         d_req = config.d_req if config.d_req is not None else grid.d_req
     if d_req is None:
@@ -160,9 +165,27 @@ def energy_lower_bound(
     moves = float(rates[~parked].sum())
     return EnergyBound(
         kind=kind, map_name=grid.name, d_req=float(d_req), n_agents=n_agents,
-        c_min=config.b_cons * moves, c_reference=config.c_reference, visit_rates=rates,
+        c_min=cheapest_energy(config, moves), c_reference=config.c_reference, visit_rates=rates,
         standing=standing, standing_nodes=int(parked.sum()),
     )  # fmt: skip
+
+
+def cheapest_energy(config: ModelConfig, moves: float) -> float:
+    """The least energy per tick for ``moves`` moves per tick by the fleet of ``config``.
+
+    One battery type: B_cons moves. Robots of different batteries: the cheapest moves first,
+    robot i making at most 1 / (1 + k_charge^i B_cons^i) moves per tick (it charges
+    k_charge^i B_cons^i ticks per move); moves beyond the fleet's capacity are priced at the
+    dearest robot's B_cons, so the value stays a lower bound.
+    """
+    robots = config.robot_batteries()
+    if not config.heterogeneous:
+        return robots[0][1] * moves
+    energy, left = 0.0, moves
+    for _, b_cons, k_charge in sorted(robots, key=lambda robot: robot[1]):
+        share = min(left, 1.0 / (1.0 + k_charge * b_cons))
+        energy, left = energy + b_cons * share, left - share
+    return energy + max(left, 0.0) * max(b for _, b, _ in robots)
 
 
 def protocol_bound(
@@ -305,7 +328,8 @@ def _ring_rates(
         return np.zeros(p.size)  # a clean floor needs no visit
     root_p = root_p[: np.nonzero(root_p)[0].max() + 1]  # rings past the last dirt need no visit
     reached &= ring < len(root_p)
-    moves_per_cycle = int(config.b_max // config.b_cons)
+    b_max, b_cons, _ = config.robot_batteries()[0]  # one battery type (checked by the caller)
+    moves_per_cycle = int(b_max // b_cons)
     value, pi = ring_program(root_p, moves_per_cycle)
     total = value / (2.0 * (d_req + p.sum() / 2.0))  # G: the dirt sum_d Q_d^2 / (2 G pi_d)
     rates = np.zeros(p.size)

@@ -13,7 +13,15 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ccpp_env.checks import check_bool, check_choice, check_int, check_number, normalize_numbers
+from ccpp_env.checks import (
+    MAX_INTEGER,
+    check_bool,
+    check_choice,
+    check_int,
+    check_number,
+    normalize_numbers,
+    plain_number,
+)
 from ccpp_env.planning.codes import Controller, PathRule
 from ccpp_env.planning.fleet import PlanParams
 
@@ -47,6 +55,9 @@ CONTRIBUTION_TICKS = ("moving", "all")
 SAMPLINGS = ("distinct", "replacement")
 EL_TIMES = {"decision": 1, "tick": 0}
 BNPS_UPDATES = ("every", "fallback")
+
+#: The battery fields that take one value for the fleet or one per robot.
+BATTERY_FIELDS = ("b_max", "b_cons", "k_charge")
 
 #: The allowed values of every string option (used by validation and by the command line).
 CHOICES: dict[str, tuple[str, ...]] = {
@@ -82,12 +93,13 @@ class ModelConfig:
     """Energy saving: ``usual`` (none), ``return``, ``wait`` or ``both`` (Return docking + Wait)."""
     n_agents: int = 20
     """|A|, the number of agents (Sec. 5.1: 20)."""
-    b_max: float = 2700.0
-    """B_max, battery capacity (Sec. 5.1)."""
-    b_cons: float = 3.0
-    """B_cons, battery used per tick of moving, eq. (3)."""
-    k_charge: float = 1.0
-    """k_charge, ticks of charging per unit of battery, eq. (4)."""
+    b_max: float | tuple[float, ...] = 2700.0
+    """B_max, battery capacity (Sec. 5.1); a sequence of n_agents values gives each robot its
+    own (a heterogeneous fleet)."""
+    b_cons: float | tuple[float, ...] = 3.0
+    """B_cons, battery used per tick of moving, eq. (3); one value or one per robot."""
+    k_charge: float | tuple[float, ...] = 1.0
+    """k_charge, ticks of charging per unit of battery, eq. (4); one value or one per robot."""
     initial_battery: str = "full"
     """[recon] ``full``: all agents start full; ``staggered``: agent i starts at B_max (n-i)/n."""
     n_g: int = 5
@@ -175,9 +187,9 @@ class ModelConfig:
             check_choice(name, getattr(self, name), allowed)
         integers = ("n_agents", "n_g", "n_rep", "d_th", "n_range", "t_s", "t_l", "t_check")
         for name in (*integers, "t_wait", "window", "release_gap"):
-            check_int(name, getattr(self, name))
-        for name in ("b_max", "b_cons", "k_charge"):
-            check_number(name, getattr(self, name), minimum=0, above=True)
+            check_int(name, getattr(self, name), maximum=MAX_INTEGER)
+        for name in BATTERY_FIELDS:
+            self._check_per_robot(name)
         for name in ("bnps_alpha", "epsilon", "q_alpha", "k_return"):
             check_number(name, getattr(self, name), minimum=0, maximum=1)
         check_number("release_margin", self.release_margin, minimum=0, maximum=1)
@@ -196,8 +208,8 @@ class ModelConfig:
         check_number("q_init", self.q_init)
         if self.d_req is not None:
             check_number("d_req", self.d_req, minimum=0, above=True)
-        check_int("min_visited", self.min_visited, 0, none_ok=True)
-        check_int("max_rest", self.max_rest, 0, none_ok=True)
+        check_int("min_visited", self.min_visited, 0, none_ok=True, maximum=MAX_INTEGER)
+        check_int("max_rest", self.max_rest, 0, none_ok=True, maximum=MAX_INTEGER)
         if self.t_s >= self.t_l:
             raise ValueError(f"t_s={self.t_s} must be smaller than t_l={self.t_l} (eq. 10)")
         for name in ("rs_include_self", "update_on_forced", "bnps_learn_zero", "wait_at_start"):
@@ -205,12 +217,42 @@ class ModelConfig:
 
     @property
     def c_reference(self) -> float:
-        """C_ref = n B_cons / (1 + k_charge B_cons): the fleet's energy per tick without rest.
+        """C_ref = sum_i B_cons^i / (1 + k_charge^i B_cons^i): the energy per tick without rest.
 
         An agent that only moves or charges moves 1 / (1 + k_charge B_cons) of the time
         (15 for the paper's fleet of 20).
         """
-        return self.n_agents * self.b_cons / (1.0 + self.k_charge * self.b_cons)
+        if not self.heterogeneous:
+            b, k = self.robot_batteries()[0][1:] if self.n_agents else (1.0, 1.0)
+            return self.n_agents * b / (1.0 + k * b)
+        return sum(b / (1.0 + k * b) for _, b, k in self.robot_batteries())
+
+    def robot_batteries(self) -> list[tuple[float, float, float]]:
+        """(B_max, B_cons, k_charge) of each robot."""
+        values = [getattr(self, name) for name in BATTERY_FIELDS]
+        columns = [v if isinstance(v, tuple) else (v,) * self.n_agents for v in values]
+        return [(float(a), float(b), float(k)) for a, b, k in zip(*columns, strict=True)]
+
+    @property
+    def heterogeneous(self) -> bool:
+        """Whether the robots' batteries differ (a field given per robot, not all equal)."""
+        return len(set(self.robot_batteries())) > 1
+
+    def _check_per_robot(self, name: str) -> None:
+        """One positive number, or a sequence of one per robot (stored as a tuple)."""
+        value = getattr(self, name)
+        if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+            check_number(name, value, minimum=0, above=True)
+            return
+        values = tuple(plain_number(v) for v in value)
+        if len(values) != self.n_agents:
+            raise ValueError(
+                f"{name}={value!r} is not valid: give one number, or one per robot "
+                f"(n_agents={self.n_agents}), not {len(values)}"
+            )
+        for i, v in enumerate(values):
+            check_number(f"{name}[{i}]", v, minimum=0, above=True)
+        object.__setattr__(self, name, tuple(float(v) for v in values))
 
     @property
     def needs_requirement(self) -> bool:
@@ -263,8 +305,8 @@ class ModelConfig:
             k_return=float(self.k_return),
             t_wait=self.t_wait,
             max_rest=-1 if self.max_rest is None else self.max_rest,
-            b_max=float(self.b_max),
-            b_cons=float(self.b_cons),
+            b_max=self.robot_batteries()[0][0],  # the fleet's (tours needs one battery type)
+            b_cons=self.robot_batteries()[0][1],
             el_lag=EL_TIMES[self.el_time],
             sequential=False,
             release=self.regime == "release",

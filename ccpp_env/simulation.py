@@ -53,9 +53,14 @@ def build_static(
                                  dock=False)  # fmt: skip
     routes = no_routes()
     if params.controller == Controller.TOURS:
+        if config.heterogeneous:
+            raise ValueError(
+                "strategy='tours' is not valid with robots of different batteries (b_max, "
+                "b_cons, k_charge given per robot): its slots assume one battery type"
+            )
         if d_req is None:
             raise ValueError("strategy='tours' needs a requirement: pass d_req=...")
-        battery_params = (float(config.b_max), float(config.b_cons), float(config.k_charge))
+        battery_params = config.robot_batteries()[0]
         plan = plan_tours(graph, d_req, config.tours_margin, config.tours_reserve, battery_params)
         if plan.robots_needed > config.n_agents:
             warnings.warn(

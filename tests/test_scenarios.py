@@ -1,0 +1,101 @@
+"""Scenarios beyond the paper's setting: robots with batteries of their own (docs/scenarios.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ccpp_env
+from ccpp_env.bounds import cheapest_energy
+from ccpp_env.config import ModelConfig
+from ccpp_env.core.graph import distance
+from ccpp_env.envs.observations import Scalar
+from ccpp_env.simulation import Simulation
+
+#: Three robots: a big slow battery, the paper's shape scaled down, and a small cheap one.
+MIXED = dict(b_max=(120.0, 90.0, 40.0), b_cons=(4.0, 3.0, 1.0), k_charge=(0.5, 1.0, 2.0))
+SMALL = dict(n_range=6, t_check=10, t_wait=5, d_th=2)
+CONTROLLERS = [(s, r) for s in ccpp_env.PAPER_STRATEGIES for r in ccpp_env.REGIMES]
+
+
+@pytest.mark.parametrize(("strategy", "regime"), CONTROLLERS)
+def test_each_robot_keeps_its_own_battery_in_range_and_is_never_stranded(walled_map, strategy,
+                                                                         regime):  # fmt: skip
+    config = ModelConfig(strategy=strategy, regime=regime, n_agents=3, **MIXED, **SMALL)
+    sim = Simulation(walled_map, config, seed=3, capacity=1000)
+    graph, b_max, b_cons = sim.static.graph, np.array(MIXED["b_max"]), np.array(MIXED["b_cons"])
+    before = sim.episode.world.agents.copy()
+    for _ in range(2000):
+        sim.run(1)
+        agents = sim.episode.world.agents
+        assert (agents["battery"] >= 0).all() and (agents["battery"] <= b_max).all()
+        for i, robot in enumerate(agents):  # it can always still get home
+            assert robot["battery"] >= b_cons[i] * distance(graph, robot["position"], robot["home"])
+        moved = agents["position"] != before["position"]
+        np.testing.assert_array_equal(agents["energy"], np.where(moved, b_cons, 0.0))  # eq. (5)
+        charged = agents["battery"] > before["battery"]
+        gain = np.minimum(before["battery"] + 1.0 / np.array(MIXED["k_charge"]), b_max)
+        np.testing.assert_array_equal(agents["battery"][charged], gain[charged])  # eq. (4)
+        before = agents.copy()
+    arrived, vacuumed, remaining = sim.episode.dirt.counters
+    assert arrived == vacuumed + remaining == vacuumed + sim.episode.dirt.amount.sum()
+
+
+def test_a_fleet_of_one_battery_given_per_robot_plays_the_papers_trial_bit_for_bit():
+    same = dict(b_max=(2700.0,) * 5, b_cons=[3.0] * 5, k_charge=np.ones(5))
+    one = ccpp_env.run_trial("d", "amtds-esc", "both", 20_000, seed=1, n_agents=5)
+    per_robot = ccpp_env.run_trial("d", "amtds-esc", "both", 20_000, seed=1, n_agents=5, **same)
+    np.testing.assert_array_equal(one.D, per_robot.D)
+    np.testing.assert_array_equal(one.C, per_robot.C)
+    assert per_robot.config.b_max == (2700.0,) * 5 and not per_robot.config.heterogeneous
+
+
+def test_c_ref_and_the_bound_use_each_robots_own_battery():
+    config = ModelConfig(n_agents=3, **MIXED)
+    # C_ref = sum_i B_cons^i / (1 + k^i B_cons^i) = 4/3 + 3/4 + 1/3
+    assert config.c_reference == pytest.approx(4 / 3 + 3 / 4 + 1 / 3, rel=1e-15)
+    # the cheapest moves first: robot 2 (B_cons 1) makes at most 1/3 move a tick, then robot 1
+    assert cheapest_energy(config, 0.25) == pytest.approx(0.25)
+    assert cheapest_energy(config, 0.5) == pytest.approx(1 / 3 + 3 * (0.5 - 1 / 3))
+    assert cheapest_energy(ModelConfig(n_agents=3), 0.5) == 1.5  # one type: B_cons moves
+    bound = ccpp_env.energy_lower_bound("d", n_agents=3, config=config)
+    assert bound.c_min == pytest.approx(cheapest_energy(config, bound.visit_rates.sum()))
+    with pytest.raises(ValueError, match="only kind='visit_rate' without standing"):
+        ccpp_env.energy_lower_bound("d", n_agents=3, config=config, kind="base_trips")
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (dict(b_max=(100.0, 90.0)), r"b_max=\(100.0, 90.0\) is not valid: give one number, or "
+                                    r"one per robot \(n_agents=3\), not 2"),
+        (dict(b_cons=(3.0, 0.0, 3.0)), r"b_cons\[1\]=0.0 is not valid"),
+        (dict(k_charge=(1.0, float("nan"), 1.0)), r"k_charge\[1\]=nan is not valid"),
+        (dict(b_max=(90.0, 2.0, 90.0), b_cons=(3.0, 3.0, 3.0)),
+         r"b_cons=3.0 is not valid with b_max=2.0 for robot 1"),
+    ],
+)  # fmt: skip
+def test_bad_per_robot_batteries_name_the_field_and_the_robot(walled_map, options, message):
+    with pytest.raises(ValueError, match=message):
+        ccpp_env.run_trial(walled_map, "pgs", "usual", 100, seed=0, n_agents=3, **options)
+
+
+def test_tours_refuses_a_fleet_of_different_batteries(walled_map):
+    with pytest.raises(ValueError, match="strategy='tours' is not valid with robots of differ"):
+        ccpp_env.run_trial(walled_map, "tours", "usual", 100, seed=0, n_agents=3, **MIXED)
+
+
+def test_the_env_observes_each_robots_charge_against_its_own_b_max(walled_map):
+    from pettingzoo.test import parallel_api_test
+
+    parallel_api_test(ccpp_env.parallel_env(map_name=walled_map, n_agents=3, max_cycles=60,
+                                            **MIXED), num_cycles=60)  # fmt: skip
+    env = ccpp_env.parallel_env(map_name=walled_map, n_agents=3, flat_observation=True, **MIXED)
+    env.reset(seed=0)
+    for _ in range(5):
+        observations, *_ = env.step({agent: 1 for agent in env.agents})  # north where it can
+    agents = env.world.agents
+    assert len(set(agents["battery"] / agents["b_max"])) > 1
+    for i, agent in enumerate(env.agents):  # b / B_max^i, the robot's own capacity
+        battery = observations[agent][Scalar.BATTERY]
+        assert battery == pytest.approx(agents[i]["battery"] / MIXED["b_max"][i], rel=1e-6)
