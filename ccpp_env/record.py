@@ -136,7 +136,7 @@ def record_command(args: argparse.Namespace) -> int:
     def draw(rc: np.ndarray, episode: Episode, status: FrameStatus) -> np.ndarray:
         agents = episode.world.agents
         battery = np.clip(agents["battery"] / agents["b_max"], 0.0, 1.0)
-        return rgb_frame(grid_map.floor, rc, episode.dirt.amount, grid_map.base,
+        return rgb_frame(grid_map.floor, rc, episode.dirt.amount, grid_map.bases,
                          agents["position"], battery, cell, status=status, text=text)  # fmt: skip
 
     play = _scripted if args.policy == "scripted" else _random

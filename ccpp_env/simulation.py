@@ -53,6 +53,11 @@ def build_static(
                                  dock=False)  # fmt: skip
     routes = no_routes()
     if params.controller == Controller.TOURS:
+        if len(graph.bases) > 1:
+            raise ValueError(
+                f"strategy='tours' is not valid on a map of {len(graph.bases)} bases: its "
+                "walks and reliefs start from one base"
+            )
         if config.heterogeneous:
             raise ValueError(
                 "strategy='tours' is not valid with robots of different batteries (b_max, "
@@ -91,6 +96,7 @@ def check_sizes(graph: Graph, config: ModelConfig) -> None:
             f"it has visited ({5 * n * m / 2**30:,.1f} GiB for the fleet); at most "
             f"{MAX_ROBOT_NODES // m:,} robots on this map"
         )
+    robot_homes(graph, config)  # every home base exists
     battery = robot_batteries(config)
     b_max, b_cons = np.asarray(battery.b_max), np.asarray(battery.b_cons)
     stuck = np.flatnonzero(b_cons > b_max)
@@ -102,7 +108,10 @@ def check_sizes(graph: Graph, config: ModelConfig) -> None:
             "cost more than a full battery, so the robot could never leave the base"
         )
     reach = float((b_max / (2 * b_cons)).max())  # out and back on one charge, the best robot
-    beyond = int(((distances_from(graph, graph.base) > reach) & (graph.p > 0)).sum())
+    to_base = distances_from(graph, graph.base)
+    for base in graph.bases[1:]:  # the nearest base's distance
+        to_base = np.minimum(to_base, distances_from(graph, int(base)))
+    beyond = int(((to_base > reach) & (graph.p > 0)).sum())
     if beyond:
         warnings.warn(
             f"{beyond} dirty nodes lie beyond half a battery's range from the base "
@@ -110,6 +119,28 @@ def check_sizes(graph: Graph, config: ModelConfig) -> None:
             "their dirt counts in D",
             stacklevel=3,
         )
+
+
+def robot_homes(graph: Graph, config: ModelConfig) -> np.ndarray:
+    """(n,) int64 each robot's home base node (``ModelConfig.home_bases``).
+
+    Raises:
+        ValueError: for a base number the map does not have.
+    """
+    n, k = config.n_agents, len(graph.bases)
+    rule = config.home_bases
+    if rule == "first":
+        numbers = np.zeros(n, dtype=np.int64)
+    elif rule == "round_robin":
+        numbers = np.arange(n, dtype=np.int64) % k
+    else:
+        numbers = np.asarray(rule, dtype=np.int64)
+        if numbers.max() >= k:
+            raise ValueError(
+                f"home_bases={rule!r} is not valid: the map has {k} base(s), numbered "
+                f"0..{k - 1} row-major"
+            )
+    return np.asarray(graph.bases, dtype=np.int64)[numbers]
 
 
 def robot_batteries(config: ModelConfig) -> Battery:
@@ -155,12 +186,12 @@ def new_episode(
         check_capacity: energy-saving tests to keep for diagnostics (0: none).
     """
     graph, n = static.graph, config.n_agents
-    m = graph.p.shape[0]
+    m, homes = graph.p.shape[0], robot_homes(graph, config)
     return Episode(
-        world=init_world(n, m, graph.base, initial_batteries(config), robot_batteries(config)),
+        world=init_world(n, m, homes, initial_batteries(config), robot_batteries(config)),
         dirt=init_dirt(graph.p, rng),
         order=init_visit_order(np.sqrt(graph.p) if config.pgs_weight == "sqrt_p" else graph.p),
-        fleet=init_fleet(n, graph.base, static.params, config.q_init),
+        fleet=init_fleet(n, homes, static.params, config.q_init),
         metrics=init_metrics(config.window, capacity),
         control=init_control(n),
         checks=init_check_log(check_capacity),
@@ -272,7 +303,7 @@ class Simulation:
         self.config = config
         self.d_req = d_req
         self.rng = np.random.default_rng(seed)
-        graph = build_graph(grid_map.floor, grid_map.p_grid, grid_map.base)
+        graph = build_graph(grid_map.floor, grid_map.p_grid, grid_map.base, grid_map.bases)
         self.static = build_static(graph, config, d_req)
         self.episode = new_episode(self.static, config, self.rng, capacity, check_capacity)
 

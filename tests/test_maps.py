@@ -234,7 +234,6 @@ def test_round_trip(m):
         ("B..\n..\n", r"row 2 \(1-based\) has width 2, expected width 3"),
         ("B..\n.x.\n", r"unknown symbol 'x' at row 2, column 2 \(1-based\).*'#'"),
         ("...\n...\n", "no base"),
-        ("B.\n.B\n", r"more than one base.*row 1, column 1.*row 2, column 2"),
         ("B", "at least 2"),
         ("B#\n##\n", "at least 2"),
         ("B.#.\n..#.\n", r"row 1, column 4 \(1-based\) is not reachable"),

@@ -99,3 +99,103 @@ def test_the_env_observes_each_robots_charge_against_its_own_b_max(walled_map):
     for i, agent in enumerate(env.agents):  # b / B_max^i, the robot's own capacity
         battery = observations[agent][Scalar.BATTERY]
         assert battery == pytest.approx(agents[i]["battery"] / MIXED["b_max"][i], rel=1e-6)
+
+
+# ----------------------------------------------------------------- several charging bases
+#: 5 rows x 9 columns, walls inside, two bases at opposite ends of the floor.
+TWO_BASES = """
+#########
+#Bxx.yyy#
+#.#..#x.#
+#y....xB#
+#########
+"""
+
+
+@pytest.fixture(scope="module")
+def two_bases() -> ccpp_env.GridMap:
+    return ccpp_env.parse_map(TWO_BASES, legend={"x": 0.2, "y": 0.05}, d_req=3.0, name="two")
+
+
+@pytest.mark.parametrize("charge_at", ["home", "nearest"])
+@pytest.mark.parametrize(("strategy", "regime"), CONTROLLERS)
+def test_robots_charge_only_at_a_base_and_always_reach_theirs(two_bases, strategy, regime,
+                                                              charge_at):  # fmt: skip
+    config = ModelConfig(strategy=strategy, regime=regime, n_agents=3, b_max=60.0,
+                         charge_at=charge_at, **SMALL)  # fmt: skip
+    sim = Simulation(two_bases, config, seed=5, capacity=1000)
+    graph = sim.static.graph
+    bases = set(graph.bases.tolist())
+    homes = sim.episode.world.agents["home"].copy()
+    assert homes.tolist() == [graph.bases[0], graph.bases[1], graph.bases[0]]  # round robin
+    assert (sim.episode.world.agents["position"] == homes).all()  # each starts at its home
+    before = sim.episode.world.agents.copy()
+    charged_at = set()
+    for _ in range(2000):
+        sim.run(1)
+        agents = sim.episode.world.agents
+        assert set(agents["home"].tolist()) <= bases
+        if charge_at == "home":
+            np.testing.assert_array_equal(agents["home"], homes)
+        for robot in agents:
+            assert robot["battery"] >= 3.0 * distance(graph, robot["position"], robot["home"])
+        charging = agents["battery"] > before["battery"]
+        assert set(agents["position"][charging].tolist()) <= bases
+        if charge_at == "home":
+            assert (agents["position"][charging] == homes[charging]).all()
+        charged_at |= set(agents["position"][charging].tolist())
+        before = agents.copy()
+    assert charged_at == bases  # both bases are used
+    arrived, vacuumed, remaining = sim.episode.dirt.counters
+    assert arrived == vacuumed + remaining
+
+
+def test_home_bases_can_be_given_per_robot_and_are_checked(two_bases):
+    config = ModelConfig(n_agents=3, home_bases=(1, 1, 0))
+    sim = Simulation(two_bases, config, seed=0, capacity=10)
+    bases = sim.static.graph.bases
+    assert sim.episode.world.agents["home"].tolist() == [bases[1], bases[1], bases[0]]
+    first = Simulation(two_bases, ModelConfig(n_agents=3, home_bases="first"), 0, 10)
+    assert (first.episode.world.agents["home"] == bases[0]).all()
+    with pytest.raises(ValueError, match=r"home_bases=\(0, 2, 0\) is not valid: the map has 2"):
+        Simulation(two_bases, ModelConfig(n_agents=3, home_bases=(0, 2, 0)), 0, 10)
+    with pytest.raises(ValueError, match=r"home_bases\[1\]=-1 is not valid"):
+        ModelConfig(n_agents=3, home_bases=(0, -1, 0))
+    with pytest.raises(ValueError, match="home_bases="):
+        ModelConfig(n_agents=3, home_bases="nearest")
+    with pytest.raises(ValueError, match="strategy='tours' is not valid on a map of 2 bases"):
+        ccpp_env.run_trial(two_bases, "tours", "usual", 100, seed=0, n_agents=3)
+
+
+def test_the_nearest_base_of_every_node_follows_the_walls(two_bases):
+    sim = Simulation(two_bases, ModelConfig(n_agents=2), seed=0, capacity=10)
+    graph = sim.static.graph
+    for v in range(len(graph.p)):
+        to = [distance(graph, v, int(b)) for b in graph.bases]
+        assert graph.nearest_base[v] == graph.bases[int(np.argmin(to))]
+
+
+@pytest.mark.parametrize("bases", ["corners", "blocks"])
+def test_the_paper_maps_have_variants_with_four_bases(bases):
+    grid = ccpp_env.get_map("d", bases=bases)
+    assert len(grid.bases) == 4 and grid.name == f"d-{bases}"
+    assert grid.rows[50][50] != "B" and grid.n_nodes == ccpp_env.get_map("d").n_nodes
+    result = ccpp_env.run_trial(grid, "amtds-esc", "both", 5000, seed=0)
+    assert result.dirt_arrived == result.dirt_vacuumed + result.dirt_remaining
+    with pytest.raises(ValueError, match="bases='edges' is not valid"):
+        ccpp_env.get_map("d", bases="edges")
+
+
+@pytest.mark.parametrize("action_mode", ["move", "strategy"])
+def test_the_env_passes_pettingzoos_tests_on_two_bases(two_bases, action_mode):
+    from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+    options = dict(map_name=two_bases, n_agents=3, action_mode=action_mode, max_cycles=80,
+                   charge_at="nearest")  # fmt: skip
+    parallel_api_test(ccpp_env.parallel_env(**options), num_cycles=80)
+    parallel_seed_test(lambda: ccpp_env.parallel_env(**options))
+    env = ccpp_env.parallel_env(**options, render_mode="ansi")
+    env.reset(seed=0)
+    header, *grid = env.render().splitlines()
+    assert header.endswith("at base 3/3")  # robots on either base count as at base
+    assert grid[1][1] == "2" and grid[3][7] == "1"  # two robots on base 0, one on base 1

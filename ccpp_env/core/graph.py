@@ -29,9 +29,11 @@ class Graph(NamedTuple):
         neighbours: (m, 4) int64 neighbour node per slot of ``NEIGHBOUR_OFFSETS``, -1 if none.
         p: (m,) float64 P_v, the probability that a piece of dirt appears on v in a tick.
         p_grid: (H, W) float64 P_v of each cell, 0 on walls (for scans by coordinates).
-        base: node index of the charging base v_base.
+        base: node index of the charging base v_base (the first of several).
         open_grid: True when d(u, v) is the Manhattan distance (no walls).
         dist: (m, m) int16 distance table when ``open_grid`` is False, else shape (0, 0).
+        bases: (k,) int64 node index of every charging base, ``base`` first.
+        nearest_base: (m,) int64 the base nearest each node (the lowest index among ties).
     """
 
     rc: np.ndarray
@@ -42,6 +44,8 @@ class Graph(NamedTuple):
     base: int
     open_grid: bool
     dist: np.ndarray
+    bases: np.ndarray
+    nearest_base: np.ndarray
 
 
 @inline_kernel
@@ -81,13 +85,19 @@ def _bfs_table(neighbours: np.ndarray) -> np.ndarray:
     return table
 
 
-def build_graph(floor: np.ndarray, p_grid: np.ndarray, base_rc: tuple[int, int]) -> Graph:
+def build_graph(
+    floor: np.ndarray,
+    p_grid: np.ndarray,
+    base_rc: tuple[int, int],
+    bases_rc: tuple[tuple[int, int], ...] = (),
+) -> Graph:
     """Build the graph of a grid map.
 
     Args:
         floor: (H, W) bool, True where a node exists.
         p_grid: (H, W) float64 P_v of each cell (ignored on walls).
-        base_rc: (row, col) of the charging base.
+        base_rc: (row, col) of the charging base (the first).
+        bases_rc: (row, col) of every base, ``base_rc`` among them (default: that one only).
 
     Returns:
         The graph, with a distance table if the map has walls.
@@ -118,6 +128,13 @@ def build_graph(floor: np.ndarray, p_grid: np.ndarray, base_rc: tuple[int, int])
     p_cells = np.where(floor, np.asarray(p_grid, dtype=np.float64), 0.0)
     p = np.ascontiguousarray(p_cells[rc[:, 0], rc[:, 1]])
     base = int(node_index[base_rc[0], base_rc[1]])
-    for array in (rc, node_index, neighbours, p, p_cells, dist):
+    others = [int(node_index[r, c]) for r, c in bases_rc if (r, c) != tuple(base_rc)]
+    bases = np.array([base, *others], dtype=np.int64)
+    graph = Graph(rc, node_index, neighbours, p, p_cells, base, open_grid, dist, bases,
+                  np.full(len(rc), base, dtype=np.int64))  # fmt: skip
+    if len(bases) > 1:
+        to_bases = np.stack([distances_from(graph, b) for b in bases])
+        graph = graph._replace(nearest_base=bases[np.argmin(to_bases, axis=0)])
+    for array in (rc, node_index, neighbours, p, p_cells, dist, bases, graph.nearest_base):
         array.flags.writeable = False
-    return Graph(rc, node_index, neighbours, p, p_cells, base, open_grid, dist)
+    return graph

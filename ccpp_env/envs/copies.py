@@ -109,7 +109,7 @@ def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
     graph, world, fleet = sim.graph, episode.world, episode.fleet
     moves = sim.params.controller == Controller.MOVES
     if moves:
-        fill_move_masks(graph, world, fleet, copy.masks)
+        fill_move_masks(graph, world, fleet, copy.masks, sim.params.charge_nearest)
     else:
         fill_choice_masks(world, fleet, copy.masks)
     copy.status[Status.TICK] = world.clock[0]

@@ -210,7 +210,9 @@ class CCPPEnv(ParallelEnv):
         self.max_ticks: int = 2**62 if ticks is None else ticks
         #: the simulation's clock at an episode's start (the warm-up's ticks, or 0)
         self.start_tick: int = s.warm_ticks if s.start == "warm" else 0
-        self.graph = build_graph(self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base)
+        self.graph = build_graph(
+            self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base, self.grid_map.bases
+        )
         moves = s.moves
         self.n_actions = len(Action) if moves else len(Choice)
         d_req = float(self.d_req) if self.d_req is not None else math.inf
@@ -527,7 +529,7 @@ class CCPPEnv(ParallelEnv):
             gymnasium.logger.warn("render() without a render_mode; pass render_mode=...")
             return None
         positions = self.world.agents["position"]
-        args = (self.grid_map.floor, self.graph.rc, self.episode.dirt.amount, self.grid_map.base)
+        args = (self.grid_map.floor, self.graph.rc, self.episode.dirt.amount, self.grid_map.bases)
         d_req = None if self.d_req is None else float(self.d_req)
         status = FrameStatus(self.tick, *self._last_window, d_req)  # the infos' tick, D and C
         if self.render_mode == "rgb_array":

@@ -86,7 +86,7 @@ def rgb_frame(
     floor: np.ndarray,
     rc: np.ndarray,
     dirt: np.ndarray,
-    base_rc: tuple[int, int],
+    base_rc: tuple[int, int] | tuple[tuple[int, int], ...],
     positions: np.ndarray,
     battery_fraction: np.ndarray,
     cell: int = 4,
@@ -100,7 +100,7 @@ def rgb_frame(
         floor: (H, W) bool, True where a node exists.
         rc: (m, 2) row and column of each node.
         dirt: (m,) pieces of dirt L_t(v) per node (shaded up to 3 pieces, then saturated).
-        base_rc: row and column of the base.
+        base_rc: row and column of the base, or of every base.
         positions: (n,) node of each robot.
         battery_fraction: (n,) b / B_max of each robot: red when empty, green when full.
         cell: pixels per grid cell.
@@ -116,7 +116,8 @@ def rgb_frame(
     image[:] = WALL
     shade = np.minimum(np.asarray(dirt, dtype=np.float64) / 3.0, 1.0)[:, None]
     image[rc[:, 0], rc[:, 1]] = (CLEAN * (1 - shade) + DIRTY * shade).astype(np.uint8)
-    image[base_rc] = BASE
+    for base in _cells(base_rc):
+        image[base] = BASE
     image = np.kron(image, np.ones((cell, cell, 1), dtype=np.uint8))
     inset = max(cell // 4, 0)
     battery_fraction = np.asarray(battery_fraction, dtype=np.float64)
@@ -134,7 +135,7 @@ def rgb_frame(
     _status_strip(frame, status, words)
     left = PAD + (content - width * cell) // 2
     frame[STRIP : STRIP + height * cell, left : left + width * cell] = image
-    at_base = np.asarray(positions) == _base_node(rc, base_rc)
+    at_base = np.isin(np.asarray(positions), _base_nodes(rc, base_rc))
     y = STRIP + height * cell + PAD
     y = _base_bay(frame, y, at_base, battery_fraction, words)
     _legend(frame, y, words)
@@ -142,8 +143,17 @@ def rgb_frame(
     return _draw_words(frame, words) if use_text else frame
 
 
-def _base_node(rc: np.ndarray, base_rc: tuple[int, int]) -> int:
-    return int(np.flatnonzero((rc[:, 0] == base_rc[0]) & (rc[:, 1] == base_rc[1]))[0])
+def _cells(base_rc: tuple[int, int] | tuple[tuple[int, int], ...]) -> list[tuple[int, int]]:
+    """One base's (row, col), or several, as a list of cells."""
+    if len(base_rc) and isinstance(base_rc[0], (int, np.integer)):
+        return [(int(base_rc[0]), int(base_rc[1]))]
+    return [(int(r), int(c)) for r, c in base_rc]  # type: ignore[misc]
+
+
+def _base_nodes(
+    rc: np.ndarray, base_rc: tuple[int, int] | tuple[tuple[int, int], ...]
+) -> list[int]:
+    return [int(np.flatnonzero((rc[:, 0] == r) & (rc[:, 1] == c))[0]) for r, c in _cells(base_rc)]
 
 
 def _status_strip(frame: np.ndarray, status: FrameStatus, words: list) -> None:
@@ -230,7 +240,8 @@ def _draw_words(frame: np.ndarray, words: list) -> np.ndarray:
 
 
 def ansi_frame(
-    floor: np.ndarray, rc: np.ndarray, dirt: np.ndarray, base_rc: tuple[int, int],
+    floor: np.ndarray, rc: np.ndarray, dirt: np.ndarray,
+    base_rc: tuple[int, int] | tuple[tuple[int, int], ...],
     positions: np.ndarray, status: FrameStatus | None = None,
 ) -> str:  # fmt: skip
     """A text picture of the floor, one line per row, after a header line with ``status``.
@@ -243,14 +254,15 @@ def ansi_frame(
     grid = np.full((height, width), "#", dtype="<U1")
     symbols = np.array([".", ":", ":", "*"])
     grid[rc[:, 0], rc[:, 1]] = symbols[np.minimum(np.asarray(dirt), 3)]
-    grid[base_rc] = "B"
+    for base in _cells(base_rc):
+        grid[base] = "B"
     counts = np.bincount(positions, minlength=len(rc))
     for node in np.flatnonzero(counts):
         grid[rc[node, 0], rc[node, 1]] = str(min(counts[node], 9))
     lines = ["".join(line) for line in grid]
     if status is not None:
         d_req = "none" if status.d_req is None else f"{status.d_req:g}"
-        home = int(counts[_base_node(rc, base_rc)])
+        home = int(counts[_base_nodes(rc, base_rc)].sum())
         lines.insert(0, f"tick {status.tick}  D {status.D:.1f}  C {status.C:.2f}  "
                         f"D_req {d_req}  at base {home}/{len(positions)}")  # fmt: skip
     return "\n".join(lines)

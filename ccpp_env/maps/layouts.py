@@ -297,20 +297,71 @@ def _default_map(name: str) -> GridMap:
     return parse_map(data_file_text(name))
 
 
-def get_map(name: str, **layout_options: Any) -> GridMap:
+#: Where ``get_map(..., bases=...)`` puts the charging bases, in (x, y) with the centre (0, 0):
+#: the paper's one base in the centre, one in each corner, or one at each block centre.
+BASE_PLACES: Mapping[str, tuple[tuple[int, int], ...]] = MappingProxyType({
+    "centre": ((0, 0),),
+    "corners": ((-1, 1), (1, 1), (-1, -1), (1, -1)),  # scaled to +-half_size
+    "blocks": ((-25, 25), (25, 25), (-25, -25), (25, -25)),
+})  # fmt: skip
+
+
+def get_map(name: str, bases: str = "centre", **layout_options: Any) -> GridMap:
     """Return paper map ``name`` ("a".."d"): the packaged one, or a generated variant.
 
     Args:
         name: One of :data:`MAP_NAMES`.
+        bases: Where the charging bases are (``BASE_PLACES``): ``centre`` (the paper's one),
+            ``corners`` (four, one in each corner) or ``blocks`` (four, at (+-25, +-25), the
+            block centres of maps (c) and (d)). Moving the base off the centre gives its cell
+            the dirt class most of its neighbours have.
         **layout_options: Options of the map's generator (see :data:`LAYOUTS`); with none the
             packaged data file is loaded (cached; maps are immutable).
 
     Returns:
         The map.
     """
+    if bases not in BASE_PLACES:
+        raise ValueError(
+            f"bases={bases!r} is not valid; use one of {', '.join(map(repr, BASE_PLACES))}"
+        )
     if not layout_options:
-        return _default_map(_check_name(name))
-    return parse_map(generate_layout(name, **layout_options))
+        grid = _default_map(_check_name(name))
+    else:
+        grid = parse_map(generate_layout(name, **layout_options))
+    return grid if bases == "centre" else _with_bases(grid, bases)
+
+
+def _with_bases(grid: GridMap, where: str) -> GridMap:
+    """``grid`` with its centre base replaced by the bases of ``BASE_PLACES[where]``."""
+    half = grid.height // 2
+    scale = half if where == "corners" else 1
+    cells = [(half - y * scale, half + x * scale) for x, y in BASE_PLACES[where]]
+    rows = [list(row) for row in grid.rows]
+    p_grid = np.array(grid.p_grid)
+    r0, c0 = grid.base
+    around = [(r0 + dr, c0 + dc) for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))]
+    around = [(r, c) for r, c in around if 0 <= r < grid.height and 0 <= c < grid.width
+              and rows[r][c] not in (BASE, "#")]  # fmt: skip
+    classes = [rows[r][c] for r, c in around]
+    fill = max(classes, key=classes.count) if classes else CLEAN
+    donor = around[classes.index(fill)] if classes else None
+    rows[r0][c0] = fill
+    p_grid[r0, c0] = p_grid[donor] if donor is not None else 0.0
+    base_p = grid.base_p
+    for r, c in cells:
+        if not (0 <= r < grid.height and 0 <= c < grid.width) or rows[r][c] == "#":
+            raise ValueError(f"bases={where!r}: cell (row {r + 1}, column {c + 1}) is a wall")
+        rows[r][c] = BASE
+        p_grid[r, c] = base_p
+    text_rows = tuple("".join(row) for row in rows)
+    first = next((i, j) for i, row in enumerate(text_rows) for j, ch in enumerate(row)
+                 if ch == BASE)  # fmt: skip
+    return GridMap(
+        name=f"{grid.name}-{where}", rows=text_rows, p_grid=p_grid, floor=grid.floor,
+        base=first, d_req=grid.d_req,
+        description=f"{grid.description}; bases at the {where} ({len(cells)})",
+    )  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:

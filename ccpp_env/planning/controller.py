@@ -32,7 +32,7 @@ from ccpp_env.planning.decisions import (
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.moves import plan_moves
-from ccpp_env.planning.paths import can_reach, next_step
+from ccpp_env.planning.paths import check_trip, next_step
 
 
 class Phase(IntEnum):
@@ -117,7 +117,7 @@ def _decide(i: int, now: int, static: Static, episode: Episode, rng: np.random.G
             planner.rest_run = 0  # docking refused by max_rest: decide afresh
             pending = Check.NONE
         kind = Trip.PATROL
-        if not can_reach(graph, agent, pos, target):
+        if not check_trip(graph, agent, pos, target, params.charge_nearest):
             target, kind = agent.home, Trip.HOME_BATTERY
     planner.rest_run = 0
     if target == pos:  # only at the base, when nothing is reachable even from there
@@ -151,6 +151,8 @@ def _checkpoint(
         start_trip(planner, fleet, i, target, strategy, kind)
     elif not external and low and scripted_return(i, now, static, episode, rng):
         fleet.stats[i, Stat.RETURNS] += 1
+        if params.charge_nearest:
+            agent.home = static.graph.nearest_base[agent.position]
         planner.target = agent.home
         planner.trip_kind = Trip.HOME_RETURN
     if planner.target == agent.position:  # a Return from the base itself: charge now

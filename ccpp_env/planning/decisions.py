@@ -37,7 +37,7 @@ from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.neighbourhood import ClassRows
-from ccpp_env.planning.paths import can_reach, planned_path_dirt
+from ccpp_env.planning.paths import check_trip, planned_path_dirt
 from ccpp_env.planning.release import hold_at_base
 from ccpp_env.planning.strategies import (
     target_bnps,
@@ -172,7 +172,7 @@ def scripted_decision(
         strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params, rng
     )
     checked = target
-    if not can_reach(graph, agent, agent.position, target):
+    if not check_trip(graph, agent, agent.position, target, params.charge_nearest):
         checked = agent.home
     if pending == Check.NONE or checked == agent.position:
         return strategy, target, Check.NONE
@@ -279,6 +279,8 @@ def external_target(
     world = episode.world
     agent, planner = world.agents[i], episode.fleet.planners[i]
     if choice == Choice.RETURN:
+        if params.charge_nearest:
+            agent.home = graph.nearest_base[agent.position]
         return -1, agent.home, Trip.HOME_RETURN
     strategy = choice - CHOICE_OF_STRATEGY
     target = preset
@@ -287,7 +289,7 @@ def external_target(
             strategy, i, now, graph, rows, world.agents, world.t_visit, episode.order, planner,
             params, rng,
         )  # fmt: skip
-    if not can_reach(graph, agent, agent.position, target):
+    if not check_trip(graph, agent, agent.position, target, params.charge_nearest):
         return strategy, agent.home, Trip.HOME_BATTERY
     return strategy, target, Trip.PATROL
 

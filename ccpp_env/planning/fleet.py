@@ -55,6 +55,7 @@ class PlanParams(NamedTuple):
     release_true: bool
     release_target: float
     release_gap: int
+    charge_nearest: bool
 
 
 #: A tick long before any episode (``released_at`` of a robot that never left the base).
@@ -105,7 +106,9 @@ class Fleet(NamedTuple):
     stats: np.ndarray
 
 
-def init_fleet(n_agents: int, base: int, params: PlanParams, q_init: float = 0.0) -> Fleet:
+def init_fleet(
+    n_agents: int, base: int | np.ndarray, params: PlanParams, q_init: float = 0.0
+) -> Fleet:
     """Return the planners at tick 0: every agent must decide, no check pending."""
     planners = np.zeros(n_agents, dtype=PLANNER_DTYPE)
     planners["mode"] = Mode.DECIDE

@@ -44,6 +44,8 @@ def plan_moves(
     """
     for i in range(world.agents.shape[0]):
         agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
+        if params.charge_nearest and planner.mode == Mode.DECIDE:
+            agent.home = graph.nearest_base[agent.position]  # a free robot's nearest base
         pos, base = agent.position, agent.home
         control.planned[i] = True
         control.kinds[i], control.nodes[i] = Act.MOVE, pos
@@ -77,8 +79,14 @@ def plan_moves(
 
 
 @kernel
-def fill_move_masks(graph: Graph, world: World, fleet: Fleet, masks: np.ndarray) -> None:
-    """Write each agent's legal ``Action`` (1) into ``masks`` (n, len(Action)) int8."""
+def fill_move_masks(
+    graph: Graph, world: World, fleet: Fleet, masks: np.ndarray, nearest: bool = False
+) -> None:
+    """Write each agent's legal ``Action`` (1) into ``masks`` (n, len(Action)) int8.
+
+    With ``nearest`` (``charge_at="nearest"``) a free robot's home is the base nearest it, as
+    ``plan_moves`` will take it.
+    """
     masks[:] = 0
     for i in range(world.agents.shape[0]):
         agent = world.agents[i]
@@ -86,6 +94,8 @@ def fill_move_masks(graph: Graph, world: World, fleet: Fleet, masks: np.ndarray)
         if fleet.planners[i].mode != Mode.DECIDE:
             continue
         pos = agent.position
+        if nearest:
+            agent.home = graph.nearest_base[pos]
         for k in range(4):
             u = graph.neighbours[pos, k]
             if u >= 0 and _move_is_safe(graph, agent, u):

@@ -82,3 +82,20 @@ def can_reach(graph: Graph, agent: np.record, pos: int, target: int) -> bool:
     """
     need = distance(graph, pos, target) + distance(graph, target, agent.home)
     return agent.battery >= agent.b_cons * need
+
+
+@inline_kernel
+def check_trip(graph: Graph, agent: np.record, pos: int, target: int, nearest: bool) -> bool:
+    """``can_reach``, choosing the robot's home first when it charges at the nearest base.
+
+    With ``nearest`` (``charge_at="nearest"``) the home becomes the base nearest ``target``
+    when the trip passes the check, else the base nearest ``pos`` (where a failed check sends
+    it). Without, the home stays.
+    """
+    if not nearest:
+        return can_reach(graph, agent, pos, target)
+    agent.home = graph.nearest_base[target]
+    if can_reach(graph, agent, pos, target):
+        return True
+    agent.home = graph.nearest_base[pos]
+    return False
