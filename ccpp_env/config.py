@@ -56,6 +56,11 @@ SAMPLINGS = ("distinct", "replacement")
 EL_TIMES = {"decision": 1, "tick": 0}
 BNPS_UPDATES = ("every", "fallback")
 
+#: Where a robot on a map of several bases charges: its home base, or the nearest base.
+CHARGE_AT = ("home", "nearest")
+#: The rules that give each robot its home base (besides a tuple of base numbers).
+HOME_RULES = ("round_robin", "first")
+
 #: The battery fields that take one value for the fleet or one per robot.
 BATTERY_FIELDS = ("b_max", "b_cons", "k_charge")
 
@@ -65,6 +70,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "regime": REGIMES,
     "return_mode": RETURN_MODES,
     "release_estimate": RELEASE_ESTIMATES,
+    "charge_at": CHARGE_AT,
     "pgs_weight": PGS_WEIGHTS,
     "initial_battery": INITIAL_BATTERIES,
     "rs_rule": RS_RULES,
@@ -180,6 +186,25 @@ class ModelConfig:
     tours_reserve: float = 30.0
     """``tours``: moves of battery a crew keeps beyond its trip home when a relief is sent (at
     most a tenth of a full battery's moves)."""
+    home_bases: str | tuple[int, ...] = "round_robin"
+    """On a map of several bases (``B`` cells, numbered row-major from 0), each robot's home:
+    ``round_robin`` (robot i at base i mod k), ``first`` (all at base 0), or one base number
+    per robot. Robots start at their home."""
+    failure_schedule: tuple[tuple[int, ...], ...] = ()
+    """Robots that fail: (robot, tick) stops it for good at that tick, (robot, tick, ticks)
+    for that many ticks (a repair). A failed robot stands where it is and does nothing."""
+    failure_rate: float = 0.0
+    """Per robot and tick, the probability that a working robot fails (drawn from the run's
+    generator only when above 0)."""
+    repair_time: int | None = None
+    """Ticks until a robot failed at random works again (None: it fails for good)."""
+    join_schedule: tuple[tuple[int, int], ...] = ()
+    """Robots that join mid-run: (robot, tick); the robot is absent until then and joins at
+    its home base, full."""
+    charge_at: str = "home"
+    """``home``: a robot charges, waits and returns only at its home base; ``nearest``: at the
+    base nearest to it (its home follows it: the battery check and trips home use the base
+    nearest to the target, a Return the base nearest to the robot)."""
 
     def __post_init__(self) -> None:
         normalize_numbers(self)  # np.float32(2700) is 2700.0, np.int64(3) is 3
@@ -190,6 +215,9 @@ class ModelConfig:
             check_int(name, getattr(self, name), maximum=MAX_INTEGER)
         for name in BATTERY_FIELDS:
             self._check_per_robot(name)
+        self._check_battery_spans()
+        self._check_home_bases()
+        self._check_events()
         for name in ("bnps_alpha", "epsilon", "q_alpha", "k_return"):
             check_number(name, getattr(self, name), minimum=0, maximum=1)
         check_number("release_margin", self.release_margin, minimum=0, maximum=1)
@@ -237,6 +265,73 @@ class ModelConfig:
     def heterogeneous(self) -> bool:
         """Whether the robots' batteries differ (a field given per robot, not all equal)."""
         return len(set(self.robot_batteries())) > 1
+
+    def _check_events(self) -> None:
+        """The failure and join schedules: robots in range, ticks >= 1, repairs >= 1."""
+        check_number("failure_rate", self.failure_rate, minimum=0, maximum=1)
+        if self.failure_rate >= 1:
+            raise ValueError(f"failure_rate={self.failure_rate!r} is not valid; it must be < 1")
+        check_int("repair_time", self.repair_time, 1, none_ok=True, maximum=MAX_INTEGER)
+        for name, sizes in (("failure_schedule", (2, 3)), ("join_schedule", (2,))):
+            value = getattr(self, name)
+            try:
+                rows = tuple(tuple(plain_number(v) for v in row) for row in value)
+            except TypeError:
+                raise ValueError(
+                    f"{name}={value!r} is not valid; give a sequence of (robot, tick"
+                    f"{', ticks' if 3 in sizes else ''}) rows"
+                ) from None
+            for k, row in enumerate(rows):
+                if len(row) not in sizes:
+                    raise ValueError(
+                        f"{name}[{k}]={row!r} is not valid; a row is (robot, tick"
+                        f"{'[, ticks]' if 3 in sizes else ''})"
+                    )
+                check_int(f"{name}[{k}] robot", row[0], 0, maximum=self.n_agents - 1)
+                check_int(f"{name}[{k}] tick", row[1], 1, maximum=MAX_INTEGER)
+                if len(row) == 3:
+                    check_int(f"{name}[{k}] ticks", row[2], 1, maximum=MAX_INTEGER)
+            object.__setattr__(self, name, rows)
+        joining = [robot for robot, _ in self.join_schedule]
+        if len(set(joining)) < len(joining):
+            raise ValueError(
+                f"join_schedule={self.join_schedule!r} is not valid: a robot joins once"
+            )
+
+    @property
+    def has_events(self) -> bool:
+        """Whether robots fail or join (the fleet does not stay whole)."""
+        return bool(self.failure_schedule or self.failure_rate or self.join_schedule)
+
+    def _check_home_bases(self) -> None:
+        """A rule of ``HOME_RULES``, or one base number (>= 0) per robot (stored as a tuple)."""
+        value = self.home_bases
+        if isinstance(value, str):
+            check_choice("home_bases", value, HOME_RULES)
+            return
+        if not hasattr(value, "__len__") or len(value) != self.n_agents:
+            raise ValueError(
+                f"home_bases={value!r} is not valid; use {' or '.join(map(repr, HOME_RULES))}, "
+                f"or one base number per robot (n_agents={self.n_agents})"
+            )
+        numbers = tuple(plain_number(v) for v in value)
+        for i, v in enumerate(numbers):
+            check_int(f"home_bases[{i}]", v, 0)
+        object.__setattr__(self, "home_bases", numbers)
+
+    def _check_battery_spans(self) -> None:
+        """A full battery lasts B_max / B_cons moves and charges in k_charge B_max ticks: each
+        at most ``MAX_INTEGER`` (ticks are 64-bit integers; the tours planner counts both)."""
+        for i, (b_max, b_cons, k_charge) in enumerate(self.robot_batteries()):
+            robot = f" (robot {i})" if self.heterogeneous else ""
+            for what, span in (("a full battery lasts b_max / b_cons", b_max / b_cons),
+                               ("a full charge takes k_charge * b_max", k_charge * b_max)):  # fmt: skip
+                if span > MAX_INTEGER:
+                    raise ValueError(
+                        f"b_max={b_max!r}, b_cons={b_cons!r} and k_charge={k_charge!r}{robot} "
+                        f"are not valid together: {what} = {span:.3g} ticks; at most "
+                        f"{MAX_INTEGER:,}"
+                    )
 
     def _check_per_robot(self, name: str) -> None:
         """One positive number, or a sequence of one per robot (stored as a tuple)."""
@@ -314,4 +409,5 @@ class ModelConfig:
             release_target=(1.0 - float(self.release_margin))
             * (float(d_req) if d_req is not None else math.inf),
             release_gap=self.release_gap,
+            charge_nearest=self.charge_at == "nearest",
         )

@@ -26,6 +26,7 @@ from ccpp_env.planning.controller import plan_fleet, record_tick
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
 from ccpp_env.planning.neighbourhood import build_class_rows
+from ccpp_env.planning.presence import Presence, build_events, update_presence
 from ccpp_env.planning.tours import init_crews, no_routes, plan_tours
 
 
@@ -53,6 +54,11 @@ def build_static(
                                  dock=False)  # fmt: skip
     routes = no_routes()
     if params.controller == Controller.TOURS:
+        if config.has_events:
+            raise ValueError(
+                "strategy='tours' is not valid with failures or joins: its slots and "
+                "reliefs assume the fleet stays whole"
+            )
         if len(graph.bases) > 1:
             raise ValueError(
                 f"strategy='tours' is not valid on a map of {len(graph.bases)} bases: its "
@@ -75,7 +81,9 @@ def build_static(
                 stacklevel=2,
             )
         routes = plan.routes
-    return Static(graph, build_class_rows(graph), params, routes)
+    events = build_events(config.n_agents, config.failure_schedule, config.failure_rate,
+                          config.repair_time)  # fmt: skip
+    return Static(graph, build_class_rows(graph), params, routes, events)
 
 
 #: The most robot-node pairs an episode holds (each robot's visited nodes: 5 bytes a pair).
@@ -187,8 +195,12 @@ def new_episode(
     """
     graph, n = static.graph, config.n_agents
     m, homes = graph.p.shape[0], robot_homes(graph, config)
+    world = init_world(n, m, homes, initial_batteries(config), robot_batteries(config))
+    for robot, tick in config.join_schedule:  # absent until it joins, at its home
+        world.agents[robot]["status"] = Presence.ABSENT
+        world.agents[robot]["resume_at"] = tick
     return Episode(
-        world=init_world(n, m, homes, initial_batteries(config), robot_batteries(config)),
+        world=world,
         dirt=init_dirt(graph.p, rng),
         order=init_visit_order(np.sqrt(graph.p) if config.pgs_weight == "sqrt_p" else graph.p),
         fleet=init_fleet(n, homes, static.params, config.q_init),
@@ -244,7 +256,7 @@ def advance(
         (ticks completed, agents awaiting a choice).
     """
     static, episode, rng = borrow(static), borrow(episode), borrow(rng)
-    graph, rows, params, _ = static
+    graph, rows, params, _, events = static
     world, dirt, order, fleet, metrics, control, _, _ = episode
     played = 0
     while True:
@@ -253,6 +265,8 @@ def advance(
             if played >= max_ticks:
                 return played, 0
             arrive_dirt(dirt, t, rng)
+            if events.any:
+                update_presence(t, events, world, fleet, rng)
             control.planned[:] = False
             control.tick_open[0] = True
         waiting = plan_fleet(t, static, episode, rng)

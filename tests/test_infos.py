@@ -9,7 +9,7 @@ import ccpp_env
 
 WALLED = "#######\n#rr.gg#\n#.#B#r#\n#g....#\n#######"
 KEYS = {"tick", "ticks", "window_closed", "window_count", "D", "C", "dirt", "energy", "cost",
-        "cost_indicator", "forced_return", "deciding", "checkpoint", "charged",
+        "cost_indicator", "forced_return", "deciding", "checkpoint", "charged", "in_repair",
         "action_mask"}  # fmt: skip
 
 

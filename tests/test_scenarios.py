@@ -199,3 +199,118 @@ def test_the_env_passes_pettingzoos_tests_on_two_bases(two_bases, action_mode):
     header, *grid = env.render().splitlines()
     assert header.endswith("at base 3/3")  # robots on either base count as at base
     assert grid[1][1] == "2" and grid[3][7] == "1"  # two robots on base 0, one on base 1
+
+
+# ------------------------------------------------------------ robots that fail and join
+EVENTS = dict(failure_schedule=((0, 300), (1, 500, 400)), join_schedule=((2, 700),),
+              failure_rate=1e-3, repair_time=150)  # fmt: skip
+
+
+@pytest.mark.parametrize(("strategy", "regime"), CONTROLLERS)
+def test_a_failed_robot_never_moves_and_a_joining_robot_starts_at_home(walled_map, strategy,
+                                                                        regime):  # fmt: skip
+    from ccpp_env.planning.presence import Presence
+
+    config = ModelConfig(strategy=strategy, regime=regime, n_agents=4, b_max=90.0, **EVENTS,
+                         **SMALL)  # fmt: skip
+    sim = Simulation(walled_map, config, seed=2, capacity=1000)
+    graph = sim.static.graph
+    agents = sim.episode.world.agents
+    assert agents["status"].tolist() == [0, 0, Presence.ABSENT, 0]
+    before = agents.copy()
+    failures = 0
+    for t in range(1, 3001):
+        sim.run(1)
+        agents = sim.episode.world.agents
+        down = agents["status"] != Presence.ACTIVE
+        failures += int(((agents["status"] == Presence.FAILED) & ~(before["status"] != 0)).sum())
+        for name in ("position", "battery"):  # a robot down this tick did nothing
+            np.testing.assert_array_equal(agents[name][down], before[name][down])
+        assert (agents["energy"][down] == 0).all() and (agents["vacuumed"][down] == 0).all()
+        if t >= 300:  # failed for good at 300, whatever happened before
+            assert agents[0]["status"] == Presence.FAILED
+        assert (agents[2]["status"] == Presence.ABSENT) == (t < 700)
+        if t == 700:  # joined at its home, full, at the start of the tick; then played it
+            assert distance(graph, agents[2]["position"], agents[2]["home"]) <= 1
+            assert agents[2]["battery"] >= 90.0 - 3.0 and before[2]["battery"] == 90.0
+        for robot in agents[~down]:
+            assert robot["battery"] >= 3.0 * distance(graph, robot["position"], robot["home"])
+        before = agents.copy()
+    assert failures >= 3  # the two scheduled and at least one at random
+    arrived, vacuumed, remaining = sim.episode.dirt.counters
+    assert arrived == vacuumed + remaining
+
+
+def test_the_papers_agents_carry_on_with_the_smaller_fleet():
+    whole = ccpp_env.run_trial("d", "amtds-esc", "usual", 60_000, seed=4, n_agents=8)
+    smaller = ccpp_env.run_trial("d", "amtds-esc", "usual", 60_000, seed=4, n_agents=8,
+                                 failure_schedule=tuple((i, 20_000) for i in range(4)))  # fmt: skip
+    late = slice(400, 600)  # windows after the failures: four robots clean for eight
+    assert smaller.D[late].mean() > 1.3 * whole.D[late].mean()
+    assert smaller.C[late].mean() < 0.7 * whole.C[late].mean()
+    assert smaller.D[late].mean() < 3 * smaller.d_req  # still patrolled, not abandoned
+    same = ccpp_env.run_trial("d", "amtds-esc", "usual", 60_000, seed=4, n_agents=8,
+                              failure_rate=0.0, repair_time=10)  # fmt: skip
+    np.testing.assert_array_equal(same.D, whole.D)  # no events: no draws, the paper's run
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (dict(failure_schedule=((3, 10),)), r"failure_schedule\[0\] robot=3 is not valid"),
+        (dict(failure_schedule=((0, 0),)), r"failure_schedule\[0\] tick=0 is not valid"),
+        (dict(failure_schedule=((0, 5, 0),)), r"failure_schedule\[0\] ticks=0 is not valid"),
+        (dict(failure_schedule=((0,),)), r"failure_schedule\[0\]=\(0,\) is not valid"),
+        (dict(failure_schedule=5), r"failure_schedule=5 is not valid"),
+        (dict(join_schedule=((1, 5), (1, 9))), "a robot joins once"),
+        (dict(failure_rate=1.0), r"failure_rate=1.0 is not valid; it must be < 1"),
+        (dict(repair_time=0), r"repair_time=0 is not valid"),
+    ],
+)  # fmt: skip
+def test_bad_failure_options_name_the_field(options, message):
+    with pytest.raises(ValueError, match=message):
+        ModelConfig(n_agents=3, **options)
+
+
+def test_tours_refuses_failures(walled_map):
+    with pytest.raises(ValueError, match="strategy='tours' is not valid with failures"):
+        ccpp_env.run_trial(walled_map, "tours", "usual", 100, seed=0, n_agents=3,
+                           failure_schedule=((0, 5),))  # fmt: skip
+
+
+@pytest.mark.parametrize("action_mode", ["move", "strategy"])
+def test_the_agents_list_shrinks_and_grows_and_passes_pettingzoos_tests(walled_map,
+                                                                        action_mode):  # fmt: skip
+    from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+    options = dict(map_name=walled_map, n_agents=4, action_mode=action_mode, max_cycles=400,
+                   failure_schedule=((0, 40), (1, 60, 30)), join_schedule=((3, 90),))  # fmt: skip
+    parallel_api_test(ccpp_env.parallel_env(**options), num_cycles=400)
+    parallel_seed_test(lambda: ccpp_env.parallel_env(**options))
+    env = ccpp_env.parallel_env(**options)
+    env.reset(seed=0)
+    assert env.agents == ["robot_0", "robot_1", "robot_2"]  # robot_3 joins later
+    seen = {}
+    while env.agents:
+        before = list(env.agents)
+        _, _, terminations, _, infos = env.step(dict.fromkeys(env.agents, 0))
+        for agent, done in terminations.items():
+            if done:
+                seen.setdefault("terminated", (agent, env.tick, agent in env.agents))
+        if "robot_3" in env.agents and "robot_3" not in before:
+            seen["joined"] = env.tick
+        if infos.get("robot_1", {}).get("in_repair"):
+            seen.setdefault("repair", infos["robot_1"]["action_mask"].tolist())
+    assert seen["terminated"][0] == "robot_0" and 39 <= seen["terminated"][1] <= 40
+    assert not seen["terminated"][2]  # it left agents
+    assert 89 <= seen["joined"] <= 90
+    assert seen["repair"] == [1] + [0] * (env.n_actions - 1)  # only the no-op while down
+
+
+def test_the_python_block_of_docs_scenarios_runs_as_written(capsys):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text()
+    (block,) = [part.split("```", 1)[0] for part in text.split("```python\n")[1:]]
+    exec(compile(block, "docs/scenarios.md", "exec"), {})
+    assert capsys.readouterr().out.strip() == "11.25"

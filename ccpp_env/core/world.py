@@ -39,6 +39,8 @@ AGENT_DTYPE = record_dtype(
         ("b_cons", np.float64),
         ("k_charge", np.float64),
         ("home", np.int64),
+        ("status", np.int64),  # ccpp_env.planning.presence.Presence (0: active)
+        ("resume_at", np.int64),  # the tick an absent robot joins or a failed one is repaired
     ]
 )
 

@@ -28,6 +28,7 @@ from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_s
 from ccpp_env.envs.rendering import FrameStatus, ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map
 from ccpp_env.planning.codes import Action, Choice, Controller, Gain
+from ccpp_env.planning.presence import FOREVER, Presence
 from ccpp_env.simulation import Episode, build_static, new_episode, warm_start
 
 
@@ -139,6 +140,7 @@ class CCPPEnv(ParallelEnv):
     | ``deciding`` | bool | move mode: its action applies; strategy mode: it must choose |
     | ``checkpoint`` | bool | the choice is a Return check (NOOP keeps the trip) |
     | ``charged`` | bool | the decision follows a full charge (the paper's Wait check is due) |
+    | ``in_repair`` | bool | the robot has failed and stands still (see Robots that fail) |
     | ``action_mask`` | int8 array (n_actions,) | the legal actions, as in the observation |
 
     ``info_windows=True`` adds ``windows``: every (D, C) closed during the step, a list whose
@@ -167,6 +169,19 @@ class CCPPEnv(ParallelEnv):
     | ``obs_radius``, ``coarse_size`` | 5, 8 | local window radius, coarse map size |
     | ``env_config`` | None | an ``EnvConfig`` with the arguments from ``action_mode`` on, at once |
     | any ``ModelConfig`` field | paper | e.g. ``b_max``, ``b_cons``, ``k_charge``, ``d_req`` |
+
+    ## Robots that fail and join
+
+    With ``failure_schedule``, ``failure_rate`` or ``join_schedule`` (``ModelConfig``; see
+    ``docs/scenarios.md``) the fleet changes during an episode. ``possible_agents`` always
+    lists every robot; ``agents`` lists the working ones. A robot that fails is reported once
+    with ``terminations[agent] = True`` (its last observation, reward and info with it) and
+    leaves ``agents`` when it fails for good; a robot under repair stays in ``agents``,
+    stands still with only action 0 legal, and its info says ``in_repair`` (PettingZoo
+    agents cannot come back once terminated). A robot that joins enters ``agents`` and
+    appears in that step's dicts. A failed robot never moves. An action for a robot outside
+    ``agents`` is accepted and ignored. Without these options every robot is
+    in ``agents`` until the episode is truncated, as before.
 
     ## Version History
 
@@ -234,6 +249,8 @@ class CCPPEnv(ParallelEnv):
         window_ticks = min(self.max_ticks, 10**7)  # sizes the ring of D/C windows
         self._capacity = math.ceil(window_ticks / self.config.window) + 1
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_agents)]
+        self._events = self.config.has_events  # whether agents leave and join mid-episode
+        self._shown: set[str] | None = None
         self._agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         self._obs_size = observation_size(s.obs_radius, s.coarse_size)
@@ -308,9 +325,11 @@ class CCPPEnv(ParallelEnv):
         self._windows_seen = 0
         self._steps = 0
         self._last_window: tuple[float, float] = (0.0, 0.0)
-        self.agents = self.possible_agents[:]
+        self.agents, self._shown = self._working(), None
         infos = self._infos(self.tick, 0, [], int(self._copy.status[Status.DIRT]))
-        return self._observations(), dict(zip(self.possible_agents, infos, strict=True))
+        return self._pick(self._observations()), self._pick(
+            dict(zip(self.possible_agents, infos, strict=True))
+        )
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Play one tick (move mode) or up to the next decision (strategy mode).
@@ -329,18 +348,47 @@ class CCPPEnv(ParallelEnv):
             raise RuntimeError("step() before reset(): call reset() first")
         if not self.agents:
             return {}, {}, {}, {}, {}
-        agents = self.possible_agents
+        agents, before = self.possible_agents, self.agents
         self._check_actions(actions)
         chosen = np.fromiter(map(actions.get, agents, itertools.repeat(0)), np.int64, len(agents))
         played = self._batch.step(chosen[None])
         reward, truncated, info = self.conclude_step(played[0])
+        if self._events:  # robots fail (terminated, leave agents) and join (enter agents)
+            working = self._working()
+            self._shown = set(before) | set(working)
+            terminations = {a: a not in working for a in agents}
+            if not truncated:
+                self.agents = working
+        else:
+            self._shown, terminations = None, dict.fromkeys(agents, False)
         return (
-            self._observations(),
-            dict(zip(agents, reward.tolist(), strict=True)),
-            dict.fromkeys(agents, False),
-            dict.fromkeys(agents, truncated),
-            dict(zip(agents, info, strict=True)),
+            self._pick(self._observations()),
+            self._pick(dict(zip(agents, reward.tolist(), strict=True))),
+            self._pick(terminations),
+            self._pick(dict.fromkeys(agents, truncated)),
+            self._pick(dict(zip(agents, info, strict=True))),
         )
+
+    def _working(self) -> list[str]:
+        """The robots in the episode: all but those not joined yet and those failed for good.
+
+        A robot under repair stays (PettingZoo agents cannot come back once terminated): it
+        stands still, only action 0 is legal, and its info says ``in_repair``.
+        """
+        if not self._events:
+            return self.possible_agents[:]
+        agents = self.world.agents
+        gone = (agents["status"] == Presence.ABSENT) | (
+            (agents["status"] == Presence.FAILED) & (agents["resume_at"] == FOREVER)
+        )
+        return [a for a, out in zip(self.possible_agents, gone.tolist(), strict=True) if not out]
+
+    def _pick(self, values: dict[str, Any]) -> dict[str, Any]:
+        """``values`` of the robots a step reports: the working ones, and those just stopped."""
+        if not self._events:
+            return values
+        shown = self._shown if self._shown is not None else set(self.agents)
+        return {a: v for a, v in values.items() if a in shown}
 
     def _check_actions(self, actions: dict[str, Any]) -> None:
         if not isinstance(actions, dict):
@@ -485,6 +533,7 @@ class CCPPEnv(ParallelEnv):
         common["cost_indicator"] = float(gains[0, Gain.VIOLATED])
         infos = []
         masks = self.copy.masks.copy()  # rows of a fresh array: never overwritten later
+        status = self.world.agents["status"]
         for (forced, deciding, checkpoint, charged), used, mask in zip(
             self.copy.flags.tolist(), gains[:, Gain.ENERGY].tolist(), masks, strict=True
         ):
@@ -496,6 +545,8 @@ class CCPPEnv(ParallelEnv):
             info["charged"] = charged
             info["action_mask"] = mask
             infos.append(info)
+        for info, failed in zip(infos, (status == Presence.FAILED).tolist(), strict=True):
+            info["in_repair"] = failed  # (for good: reported once, with its termination)
         return infos
 
     def state(self) -> np.ndarray:

@@ -33,6 +33,7 @@ from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.moves import plan_moves
 from ccpp_env.planning.paths import check_trip, next_step
+from ccpp_env.planning.presence import Presence
 
 
 class Phase(IntEnum):
@@ -199,6 +200,8 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
         agent, planner = world.agents[i], fleet.planners[i]
         control.kinds[i], control.nodes[i] = Act.REST, agent.position
         control.planned[i] = True
+        if agent.status != Presence.ACTIVE:  # absent or failed: stands still, unplanned
+            continue
         if planner.mode == Mode.CHARGING and agent.battery < agent.b_max:
             control.kinds[i] = Act.CHARGE  # charging on, eq. (4)
             continue

@@ -38,6 +38,7 @@ from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.paths import check_trip, planned_path_dirt
+from ccpp_env.planning.presence import Presence
 from ccpp_env.planning.release import hold_at_base
 from ccpp_env.planning.strategies import (
     target_bnps,
@@ -162,7 +163,7 @@ def scripted_decision(
     """
     if pending == Check.DOCK_NOW:
         return -1, -1, Check.DOCK
-    graph, rows, params, _ = static
+    graph, rows, params, _, _ = static
     world, order, fleet = episode.world, episode.order, episode.fleet
     agent, planner = world.agents[i], fleet.planners[i]
     strategy = params.controller
@@ -275,7 +276,7 @@ def external_target(
     A ``preset`` target (>= 0) is one the caller already chose with this strategy (to test
     Wait on it first, as the paper's agent does); else the strategy chooses now.
     """
-    graph, rows, params, _ = static
+    graph, rows, params, _, _ = static
     world = episode.world
     agent, planner = world.agents[i], episode.fleet.planners[i]
     if choice == Choice.RETURN:
@@ -324,7 +325,7 @@ def fill_choice_masks(world: World, fleet: Fleet, masks: np.ndarray) -> None:
     for i in range(world.agents.shape[0]):
         planner, agent = fleet.planners[i], world.agents[i]
         at_base = agent.position == agent.home
-        if not planner.awaiting:
+        if not planner.awaiting or agent.status != Presence.ACTIVE:
             masks[i, Choice.NOOP] = 1
             continue
         masks[i, Choice.NOOP] = planner.checkpoint  # at a checkpoint: keep going

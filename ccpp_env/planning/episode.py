@@ -15,6 +15,7 @@ from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import World
 from ccpp_env.planning.fleet import CheckLog, Control, Fleet, PlanParams
 from ccpp_env.planning.neighbourhood import ClassRows
+from ccpp_env.planning.presence import Events
 from ccpp_env.planning.tours import Crews, Routes
 
 
@@ -26,12 +27,14 @@ class Static(NamedTuple):
         rows: the graph's nodes by dirt class and row (BNPS).
         params: the planners' parameters (their ``controller`` says who decides).
         routes: the centralised planner's walks and slots (empty for other controllers).
+        events: the robots' failures and repairs (none in the paper's setting).
     """
 
     graph: Graph
     rows: ClassRows
     params: PlanParams
     routes: Routes
+    events: Events
 
 
 class Episode(NamedTuple):

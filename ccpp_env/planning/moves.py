@@ -20,6 +20,7 @@ from ccpp_env.planning.codes import FIRST_MOVE, Action, Mode, Trip
 from ccpp_env.planning.decisions import finish_charge, start_trip
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.paths import next_step
+from ccpp_env.planning.presence import Presence
 
 
 @inline_kernel
@@ -44,10 +45,13 @@ def plan_moves(
     """
     for i in range(world.agents.shape[0]):
         agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
+        control.planned[i] = True
+        if agent.status != Presence.ACTIVE:  # absent or failed: stands still
+            control.kinds[i], control.nodes[i] = Act.REST, agent.position
+            continue
         if params.charge_nearest and planner.mode == Mode.DECIDE:
             agent.home = graph.nearest_base[agent.position]  # a free robot's nearest base
         pos, base = agent.position, agent.home
-        control.planned[i] = True
         control.kinds[i], control.nodes[i] = Act.MOVE, pos
         if planner.mode == Mode.DECIDE:
             if pos != base and agent.battery <= agent.b_cons * distance(graph, pos, base):
@@ -91,7 +95,7 @@ def fill_move_masks(
     for i in range(world.agents.shape[0]):
         agent = world.agents[i]
         masks[i, Action.STAY] = 1  # always legal, and the only action while the planner drives
-        if fleet.planners[i].mode != Mode.DECIDE:
+        if fleet.planners[i].mode != Mode.DECIDE or agent.status != Presence.ACTIVE:
             continue
         pos = agent.position
         if nearest:
