@@ -119,6 +119,9 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     parser.add_argument("--map", action="append", choices=MAP_NAMES, default=None,
                         help="paper map (repeatable; default: b)")  # fmt: skip
+    parser.add_argument("--task", action="append", default=None, metavar="NAME[,NAME...]",
+                        help="a named task instead of --map (repeatable; ccpp tasks lists "
+                        "them): its map, robots and model options")  # fmt: skip
     parser.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 (default: 0)")
     parser.add_argument("--ticks", type=int, default=50_000, help="ticks per episode")
     parser.add_argument("--warmup", type=int, default=None,
@@ -126,7 +129,8 @@ def add_evaluate(commands: argparse._SubParsersAction) -> None:
                              "shorter episodes)")  # fmt: skip
     parser.add_argument("--return-mode", choices=RETURN_MODES, default="charge",
                         help="Return of scripted agents: charge or dock")  # fmt: skip
-    parser.add_argument("--agents", type=int, default=20, help="robots (default: 20)")
+    parser.add_argument("--agents", type=int, default=None,
+                        help="robots (default: 20, or the task's)")  # fmt: skip
     parser.add_argument("--start", choices=STARTS, default="paper",
                         help="where every policy's episodes start, whatever its recipe says "
                         "(default: paper, all full at the base)")  # fmt: skip
@@ -175,6 +179,18 @@ def _spec_arguments(policy: str, return_mode: str = "charge") -> list[dict[str, 
     return [{"policy": strategy, "regime": regime or "usual", "return_mode": return_mode}]
 
 
+def _places(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """``{"map": ...}`` per ``--map`` or ``{"task": ...}`` per ``--task`` (not both)."""
+    if args.task is None:
+        return [{"map": map_name} for map_name in args.map or ["b"]]
+    if args.map is not None:
+        raise ValueError(
+            f"give --task or --map, not both: the task sets the map (--task "
+            f"{','.join(args.task)}, --map {','.join(args.map)})"
+        )
+    return [{"task": name} for item in args.task for name in item.split(",")]
+
+
 def evaluate_command(args: argparse.Namespace) -> int:
     """Score every policy x map x seed; print (and write) the summary."""
     from baselines.evaluation import EvalSpec, evaluate_all, summarise
@@ -186,11 +202,11 @@ def evaluate_command(args: argparse.Namespace) -> int:
 
         torch.set_num_threads(1)  # one batch of robots per step: threads cost more than they give
     specs = [
-        EvalSpec(**arguments, map=map_name, seed=seed, ticks=args.ticks,
+        EvalSpec(**arguments, **where, seed=seed, ticks=args.ticks,
                  warmup=default_warmup(args.ticks) if args.warmup is None else args.warmup,
                  n_agents=args.agents, deterministic=args.deterministic, start=args.start,
                  warm_fleet=args.warm_fleet, warm_ticks=args.warm_ticks)
-        for arguments in chosen for map_name in (args.map or ["b"]) for seed in args.seeds
+        for arguments in chosen for where in _places(args) for seed in args.seeds
     ]  # fmt: skip
     scores = evaluate_all(specs, args.store, progress=not args.json)
     rows = summarise(scores)
@@ -205,13 +221,14 @@ def evaluate_command(args: argparse.Namespace) -> int:
         "then over seeds (+- standard error); of bound: the share of the energy bound's "
         "possible saving (ccpp_env.bounds.protocol_bound); tail: the last fifth"
     )
-    print(f"{'policy':<22} {'map':>3} {'seeds':>5} {'D/Dreq':>7} {'+- se':>6} {'D<=Dreq':>8} "
+    width = max([3, *(len(row["map"]) for row in rows)])  # a task's id is longer than a map's
+    print(f"{'policy':<22} {'map':>{width}} {'seeds':>5} {'D/Dreq':>7} {'+- se':>6} {'D<=Dreq':>8} "
           f"{'C':>7} {'saving':>7} {'of bound':>8} {'D tail':>7} {'C tail':>7} "
           f"{'reward/tick':>12}")  # fmt: skip
     for row in rows:
         d_req = row["d_req"] or float("nan")
         print(
-            f"{row['policy']:<22} {row['map']:>3} {row['seeds']:>5} "
+            f"{row['policy']:<22} {row['map']:>{width}} {row['seeds']:>5} "
             f"{row['D_mean'] / d_req:>7.3f} {row['D_se'] / d_req:>6.3f} "
             f"{_percent(row['met_share'], 'f', 3):>8} {row['C_mean']:>7.3f} "
             f"{_percent(row['saving']):>7} {_percent(row['bound_fraction']):>8} "

@@ -28,11 +28,19 @@ import numpy as np
 
 import ccpp_env
 from baselines.recipes import episode_length
-from ccpp_env.bounds import scored_bound
+from ccpp_env.bounds import EnergyBound, energy_lower_bound, scored_bound
 from ccpp_env.checks import check_choice, check_int
-from ccpp_env.config import BNPS_UPDATES, PAPER_STRATEGIES, REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.config import (
+    BNPS_UPDATES,
+    PAPER_STRATEGIES,
+    REGIMES,
+    RETURN_MODES,
+    STRATEGIES,
+    ModelConfig,
+)
 from ccpp_env.envs.config import REWARDS, STARTS
 from ccpp_env.maps import MAP_NAMES
+from ccpp_env.tasks import get_task
 from ccpp_env.trial import last_fifth, mean_se, measured_windows
 
 
@@ -45,6 +53,11 @@ class EvalSpec:
     (then ``regime`` and ``return_mode`` are not used). A learned policy acts as its recipe
     says (``sample_actions``; sampled draws come from torch seeded with ``seed``);
     ``deterministic`` True takes the most likely action, False samples.
+
+    ``task`` plays a named task (``ccpp_env.tasks``) instead of ``map``: its map, fleet and
+    model options, under this spec's protocol (reward, start, episode length); ``map`` then
+    becomes the task's id, which scores and summaries show. ``n_agents`` None is the task's
+    fleet, or 20.
     """
 
     policy: str
@@ -54,7 +67,7 @@ class EvalSpec:
     warmup: int = 0
     regime: str = "usual"
     return_mode: str = "charge"
-    n_agents: int = 20
+    n_agents: int | None = None
     reward: str = "paper"
     energy_weight: float = 0.01
     requirement_penalty: float = 1.0
@@ -69,8 +82,22 @@ class EvalSpec:
     """``start="warm"``: the scripted fleet that warms up (usual regime)."""
     warm_ticks: int = 50_000
     """``start="warm"``: ticks of the warm-up (not counted in ``ticks``)."""
+    task: str | None = None
+    """A named task to play instead of ``map`` (``ccpp tasks`` lists them)."""
 
     def __post_init__(self) -> None:
+        if self.task is not None:
+            task = get_task(self.task)
+            if self.map not in ("b", task.id):  # "b": the default, i.e. no map given
+                raise ValueError(
+                    f"task={self.task!r} and map={self.map!r} were both given; the task sets "
+                    "the map: give one of them"
+                )
+            object.__setattr__(self, "map", task.id)
+            object.__setattr__(self, "task", task.id)
+        if self.n_agents is None:
+            fleet = get_task(self.task).n_agents if self.task is not None else 20
+            object.__setattr__(self, "n_agents", fleet)
         if self.policy == "tours" and self.regime != "usual":
             raise ValueError(
                 f"regime={self.regime!r} is not valid with policy 'tours': the planner decides "
@@ -81,7 +108,8 @@ class EvalSpec:
                 f"policy={self.policy!r} is not valid; give a strategy "
                 f"({', '.join(STRATEGIES)}) or the path of a model.zip"
             )
-        for name, allowed in (("map", MAP_NAMES), ("regime", REGIMES),
+        maps = MAP_NAMES if self.task is None else (self.map,)
+        for name, allowed in (("map", maps), ("regime", REGIMES),
                               ("return_mode", RETURN_MODES), ("reward", REWARDS),
                               ("bnps_update", BNPS_UPDATES), ("start", STARTS),
                               ("warm_fleet", PAPER_STRATEGIES)):  # fmt: skip
@@ -111,8 +139,16 @@ class EvalSpec:
         return name + suffix
 
     def identity(self) -> dict[str, Any]:
-        """What makes two scores the same: the spec, and a learned model's file contents."""
+        """What makes two scores the same: the spec, and a learned model's file contents.
+
+        A task enters with its whole definition (``Task.as_dict``), so a redefined task never
+        reuses old scores; without one, the identity is that of the specs before tasks.
+        """
         data = asdict(self)
+        if self.task is None:
+            del data["task"]
+        else:
+            data["task_definition"] = get_task(self.task).as_dict()
         if not self.scripted:
             data["policy"] = hashlib.sha256(Path(self.policy).read_bytes()).hexdigest()
         else:
@@ -136,13 +172,18 @@ def _env_options(spec: EvalSpec) -> dict[str, Any]:
     return options
 
 
+def _where(spec: EvalSpec) -> dict[str, Any]:
+    """The env's map arguments: ``task`` or ``map_name``."""
+    return {"task": spec.task} if spec.task is not None else {"map_name": spec.map}
+
+
 def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
     options = {**_env_options(spec), "info_windows": True}  # the score reads every window
     if spec.scripted:
         from baselines.policies import ScriptedPolicy
 
         env = ccpp_env.parallel_env(
-            map_name=spec.map, n_agents=spec.n_agents, action_mode="strategy",
+            **_where(spec), n_agents=spec.n_agents, action_mode="strategy",
             **episode_length("strategy", spec.ticks), sequential_decisions=True,
             return_mode=spec.return_mode, **options,
         )  # fmt: skip
@@ -155,8 +196,9 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
     torch.manual_seed(spec.seed)  # the draws of a sampling policy
     policy = load_policy(spec.policy, deterministic=spec.deterministic)
     length = episode_length(policy.recipe.action_mode, spec.ticks)
-    env = policy.make_env(map_name=spec.map, n_agents=spec.n_agents, **length, **options)
-    return policy, env
+    kwargs = policy.env_kwargs(n_agents=spec.n_agents, **length, **options)
+    kwargs.pop("map_name", None)  # the recipe's map gives way to the spec's
+    return policy, ccpp_env.parallel_env(**_where(spec), **kwargs)
 
 
 def _planner_score(
@@ -175,7 +217,7 @@ def _planner_score(
     from ccpp_env.planning.crews import adopt_fleet
     from ccpp_env.simulation import Simulation, advance, build_static, warm_start
 
-    env = ccpp_env.parallel_env(map_name=spec.map, n_agents=spec.n_agents, action_mode="move",
+    env = ccpp_env.parallel_env(**_where(spec), n_agents=spec.n_agents, action_mode="move",
                                 max_cycles=spec.ticks, **_env_options(spec))  # fmt: skip
     config = dataclasses.replace(env.config, strategy=spec.policy, regime="usual", d_req=env.d_req)
     capacity = spec.ticks // config.window + 1
@@ -352,7 +394,7 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
             row[column], row[name + "_se"] = mean, se
             if name == "C":
                 row["c_reference"] = c_reference
-        bound = scored_bound(map_name, group[0]["d_req"], group[0]["n_agents"])
+        bound = _bound(map_name, group[0]["d_req"], group[0]["n_agents"])
         row["c_min"] = bound.c_min if bound else None
         reached = None
         if bound is not None and row["saving"] is not None:
@@ -369,6 +411,20 @@ def summarise(scores: list[dict[str, Any]]) -> list[dict[str, Any]]:
         )
         rows.append(row)
     return rows
+
+
+@functools.cache
+def _bound(map_name: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
+    """The protocol's bound of a paper map, or of a task's map and model (None without D_req)."""
+    if map_name in MAP_NAMES or not d_req:
+        return scored_bound(map_name, d_req, n_agents)
+    try:
+        task = get_task(map_name)
+    except ValueError:  # a score of a task no longer registered: no bound
+        return None
+    config = ModelConfig.from_options(**{**task.model_arguments(), "n_agents": n_agents})
+    standing = not config.heterogeneous  # the bound of mixed batteries stands no robot
+    return energy_lower_bound(task.grid_map(), d_req, n_agents, standing=standing, config=config)
 
 
 def _mean_se(values: list[float]) -> tuple[float | None, float | None]:

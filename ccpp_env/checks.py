@@ -7,8 +7,13 @@ from __future__ import annotations
 
 import math
 import numbers
+import sys
 from collections.abc import Iterable
 from typing import Any
+
+#: The largest integer option (a count of ticks, nodes or samples): the compiled core holds
+#: them in 64-bit integers and adds a tick to a period, so each must stay below 2**62.
+MAX_INTEGER = 2**62
 
 
 def invalid(name: str, value: Any, allowed: str) -> ValueError:
@@ -46,6 +51,18 @@ def check_int(
         raise invalid(name, value, f"it must be an integer in [{minimum}, {maximum:,}]")
 
 
+#: What a finite number must also be: within a float's range (10**400 is not).
+FLOAT_RANGE = f" (a float, of size at most {sys.float_info.max:.1e})"
+
+
+def finite(value: numbers.Real) -> bool:
+    """Whether the real ``value`` is finite as a float (10**400 is not: no float holds it)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int (or a Fraction) beyond the largest float
+        return False
+
+
 def check_number(
     name: str,
     value: Any,
@@ -55,8 +72,8 @@ def check_number(
     above: bool = False,
 ) -> None:
     """``value`` is a finite real number within the bounds (``above``: strictly > minimum)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise invalid(name, value, "it must be a finite number")
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not finite(value):
+        raise invalid(name, value, f"it must be a finite number{FLOAT_RANGE}")
     value = float(value)
     if minimum is not None and maximum is not None and not minimum <= value <= maximum:
         raise invalid(name, value, f"it must lie in [{minimum:g}, {maximum:g}]")

@@ -258,13 +258,16 @@ class ModelConfig:
     def robot_batteries(self) -> list[tuple[float, float, float]]:
         """(B_max, B_cons, k_charge) of each robot."""
         values = [getattr(self, name) for name in BATTERY_FIELDS]
+        if not any(isinstance(v, tuple) for v in values):  # one battery: no per-robot work
+            return [(float(values[0]), float(values[1]), float(values[2]))] * self.n_agents
         columns = [v if isinstance(v, tuple) else (v,) * self.n_agents for v in values]
         return [(float(a), float(b), float(k)) for a, b, k in zip(*columns, strict=True)]
 
     @property
     def heterogeneous(self) -> bool:
         """Whether the robots' batteries differ (a field given per robot, not all equal)."""
-        return len(set(self.robot_batteries())) > 1
+        values = [getattr(self, name) for name in BATTERY_FIELDS]
+        return any(isinstance(v, tuple) and len(set(v)) > 1 for v in values)
 
     def _check_events(self) -> None:
         """The failure and join schedules: robots in range, ticks >= 1, repairs >= 1."""
@@ -320,12 +323,20 @@ class ModelConfig:
         object.__setattr__(self, "home_bases", numbers)
 
     def _check_battery_spans(self) -> None:
-        """A full battery lasts B_max / B_cons moves and charges in k_charge B_max ticks: each
-        at most ``MAX_INTEGER`` (ticks are 64-bit integers; the tours planner counts both)."""
-        for i, (b_max, b_cons, k_charge) in enumerate(self.robot_batteries()):
-            robot = f" (robot {i})" if self.heterogeneous else ""
-            for what, span in (("a full battery lasts b_max / b_cons", b_max / b_cons),
-                               ("a full charge takes k_charge * b_max", k_charge * b_max)):  # fmt: skip
+        """Each robot's full battery lasts and charges at most ``MAX_INTEGER`` ticks.
+
+        A full battery lasts B_max / B_cons moves and charges in k_charge B_max ticks; ticks
+        are 64-bit integers, and the tours planner and C_ref count in both.
+        """
+        mixed = self.heterogeneous
+        batteries = self.robot_batteries() if mixed else self.robot_batteries()[:1]
+        for i, (b_max, b_cons, k_charge) in enumerate(batteries):
+            robot = f" (robot {i})" if mixed else ""
+            spans = {
+                "a full battery lasts b_max / b_cons": b_max / b_cons,
+                "a full charge takes k_charge * b_max": k_charge * b_max,
+            }
+            for what, span in spans.items():
                 if span > MAX_INTEGER:
                     raise ValueError(
                         f"b_max={b_max!r}, b_cons={b_cons!r} and k_charge={k_charge!r}{robot} "

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.checks import check_int
+from ccpp_env.checks import MAX_INTEGER, check_bool, check_int
 from ccpp_env.config import STRATEGIES, ModelConfig
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
 from ccpp_env.maps import GridMap, resolve_map
@@ -43,9 +43,13 @@ def mean_se(values: Sequence[float]) -> tuple[float, float]:
     return float(array.mean()), se
 
 
-def default_warmup(ticks: int) -> int:
-    """The burn-in stated next to every mean: 50,000 ticks, or a tenth of a shorter trial."""
-    return min(WARMUP_TICKS, ticks // 10)
+def default_warmup(ticks: int, window: int = 100) -> int:
+    """The burn-in stated next to every mean: 50,000 ticks, or a tenth of a shorter trial.
+
+    At most the start of the last ``window``: the means need a window after the burn-in (a
+    trial of one window has none).
+    """
+    return min(WARMUP_TICKS, ticks // 10, (math.ceil(ticks / window) - 1) * window)
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,9 +210,10 @@ def run_trial(
         map_options: layout options of the paper map (e.g. ``{"share": 0.5}`` for map a).
         legend: extra dirt symbols of ``map_str`` and their P_v (e.g. ``{"k": 0.002}``).
         warmup: burn-in in ticks (0 <= warmup < ticks): the means are over the windows
-            that start after it; ``default_warmup(ticks)`` is the package's convention.
-        record_checks: keep every Return, Wait and docking test in ``result.checks``.
-        progress: show a progress bar (tqdm) on stderr.
+            that start at or after it, so it may not pass the start of the last window;
+            ``default_warmup(ticks)`` is the package's convention.
+        record_checks: keep every Return, Wait and docking test in ``result.checks`` (a bool).
+        progress: show a progress bar (tqdm) on stderr (a bool).
         **options: any other field of :class:`ccpp_env.config.ModelConfig`, e.g.
             ``return_mode="dock"`` or ``d_req=500``.
 
@@ -219,16 +224,25 @@ def run_trial(
         ValueError: for an unknown map, strategy or regime, a bad map, or a bad value.
         TypeError: for an unknown option.
     """
-    check_int("ticks", ticks)
+    check_int("ticks", ticks, maximum=MAX_INTEGER)
     check_int("seed", seed, 0)
     check_int("n_agents", n_agents)
     check_int("warmup", warmup, 0)
+    check_bool("record_checks", record_checks)
+    check_bool("progress", progress)
     ticks, seed, n_agents, warmup = int(ticks), int(seed), int(n_agents), int(warmup)
     if warmup >= ticks:
         raise ValueError(f"warmup={warmup} is not valid; it must be less than ticks={ticks}")
     config = ModelConfig.from_options(
         strategy=strategy, regime=regime, n_agents=n_agents, **options
     )
+    last_start = (math.ceil(ticks / config.window) - 1) * config.window
+    if warmup > last_start:
+        raise ValueError(
+            f"warmup={warmup} is not valid with ticks={ticks} and window={config.window}: the "
+            f"means are over the windows that start at or after it, and the last starts at "
+            f"tick {last_start}; use warmup <= {last_start}"
+        )
     if config.return_mode == "dock" and config.regime != "return":
         raise ValueError(
             f"return_mode='dock' is not valid with regime={config.regime!r}: it says what a "

@@ -214,3 +214,64 @@ def test_train_speed_benchmark_runs():
     out = done.stdout
     assert out.count("ccpp_env.vector") == 2 and out.count("ratio") == 2  # both modes
     assert "default move recipe" in out and "default strategy recipe" in out
+
+
+def test_scaling_benchmark_prints_its_tables():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/scaling.py", "--quick", "true",
+         "--strategies", "amtds-esc/both,tours/usual"],
+        cwd=root, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    import re
+
+    out = done.stdout
+    rows = re.findall(r"^\| (nodes|robots|largest) \| (\d+) \| [\d,]+ \| (\d+) \| (\S+) \| "
+                      r"[\d,]+ \| ([\d.e+]+) \|", out, re.M)  # fmt: skip
+    points = {(sweep, int(side), int(n), pair) for sweep, side, n, pair, _ in rows}
+    assert len(rows) == len(points) == 2 * (2 + 2 + 1), out  # 2 sides, 2 fleets, the largest
+    assert {pair for *_, pair in points} == {"amtds-esc/both", "tours/usual"}
+    assert all(float(rate) > 0 for *_, rate in rows)
+    assert "failed" not in out
+    for pair in ("amtds-esc/both", "tours/usual"):  # both exponents fitted
+        assert re.search(rf"^\| {pair} \| -?\d+\.\d\d \| -?\d+\.\d\d \| ", out, re.M), pair
+    assert re.search(r"^\| 21 \| 441 \| 2 \| \d+ \| [\d.e+]+ \|", out, re.M)  # the env
+    assert re.search(r"^\| 501 x 501 open \| 251,001 \| 1594 \| refused: ", out, re.M)
+    assert re.search(r"^\| 501 x 501 with a wall border \| [\d,]+ \| 20 \| refused: ", out, re.M)
+
+
+def test_tasks_benchmark_prints_a_row_per_task_and_regime():
+    import importlib.util
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from ccpp_env.tasks import task_names
+
+    root = Path(__file__).resolve().parents[1]
+    argv = ["--quick", "true", "--workers", "1"]
+    learns = importlib.util.find_spec("stable_baselines3") is not None  # the train extra
+    if learns:  # a learner of two rollouts, scored on one seed
+        argv += ["--learn", "true", "--learn-steps", "2048", "--eval-seeds", "1000"]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/tasks.py", *argv],
+        cwd=root, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    import re
+
+    rows = re.findall(r"^\| (\S+) \| \S+ \| \d+ \| [\d.]+ \| [\d.]+ \| (amtds-esc/\w+) \| "
+                      r"[\d.]+ \+- [\d.]+ \| [\d.]+ \+- [\d.]+ \| [\d.]+ \+- [\d.]+ \| "
+                      r"-?[\d.]+% \+- [\d.]+% \|$", done.stdout, re.M)  # fmt: skip
+    assert rows == [(task, f"amtds-esc/{regime}") for task in task_names()
+                    for regime in ("usual", "both")], done.stdout  # fmt: skip
+    if learns:
+        assert "learner: the default move recipe (ppo) on tiny-v0" in done.stdout
+        scores = re.findall(r"^\| (uniformly random|the network) .* \| -?[\d.]+ \+- \S+ \| "
+                            r"[\d.]+ \| [\d.]+ \|$", done.stdout, re.M)  # fmt: skip
+        assert len(scores) == 5, done.stdout

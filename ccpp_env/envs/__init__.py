@@ -1,4 +1,8 @@
-"""The PettingZoo environment ``ccpp_v0``: ``parallel_env``, ``env`` (AEC) and ``raw_env``."""
+"""The PettingZoo environment ``ccpp_v0``: ``parallel_env``, ``env`` (AEC) and ``raw_env``.
+
+Each takes ``task="tiny-v0"`` (a named task of ``ccpp_env.tasks``) beside the env's keyword
+arguments, which then override the task's values.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +18,20 @@ from ccpp_env.planning.codes import Action, Choice
 
 
 def parallel_env(**kwargs: Any) -> CCPPEnv:
-    """The ParallelEnv (see :class:`CCPPEnv` for every argument)."""
+    """The ParallelEnv (see :class:`CCPPEnv` for every argument).
+
+    ``task="tiny-v0"`` names a task of ``ccpp_env.tasks`` (``ccpp tasks`` lists them): its
+    map, fleet and options, the other ``kwargs`` winning; ``env_config`` replaces the task's
+    env options.
+
+    Raises:
+        ValueError: for an unknown task, or a map argument beside ``task``.
+    """
+    task = kwargs.pop("task", None)
+    if task is not None:
+        from ccpp_env.tasks import get_task
+
+        kwargs = get_task(task).env_kwargs(**kwargs)
     return CCPPEnv(**kwargs)
 
 

@@ -11,7 +11,14 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ccpp_env.checks import check_bool, check_choice, check_int, check_number, normalize_numbers
+from ccpp_env.checks import (
+    MAX_INTEGER,
+    check_bool,
+    check_choice,
+    check_int,
+    check_number,
+    normalize_numbers,
+)
 from ccpp_env.config import PAPER_STRATEGIES, ModelConfig
 
 ACTION_MODES = ("move", "strategy")
@@ -19,7 +26,7 @@ RENDER_MODES = ("human", "rgb_array", "ansi")
 REWARDS = ("paper", "dirt", "dirt_energy", "constrained")
 STARTS = ("paper", "staggered", "warm")
 #: The longest episode in ticks: the compiled core counts ticks in 64-bit integers.
-MAX_TICKS = 2**62
+MAX_TICKS = MAX_INTEGER
 #: Keyword arguments that say which map to play (``ccpp_env.maps.resolve_map``).
 MAP_ARGUMENTS = ("map_name", "map_str", "map_options", "legend")
 
@@ -75,14 +82,23 @@ class EnvConfig:
         check_choice("render_mode", self.render_mode, RENDER_MODES, none_ok=True)
         check_choice("start", self.start, STARTS)
         check_choice("warm_fleet", self.warm_fleet, PAPER_STRATEGIES)
-        for name in ("max_cycles", "coarse_size", "warm_ticks"):
-            check_int(name, getattr(self, name))
+        for name in ("max_cycles", "warm_ticks"):  # move mode: max_cycles ticks
+            check_int(name, getattr(self, name), maximum=MAX_TICKS)
         # (2 r + 1)^2 cells per robot and step: r = 100 is 40,401 floats a robot
         check_int("obs_radius", self.obs_radius, maximum=100)
         check_int("coarse_size", self.coarse_size, maximum=256)
         check_int("max_ticks", self.max_ticks, none_ok=True, maximum=MAX_TICKS)
         if self.max_ticks is not None and self.action_mode == "move":
             raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
+        if self.start == "warm":  # the episode's clock starts at warm_ticks
+            episode = self.max_cycles if self.moves else self.max_ticks or 1
+            if self.warm_ticks + episode > MAX_TICKS:
+                what = "max_cycles" if self.moves else "max_ticks"
+                raise ValueError(
+                    f"warm_ticks={self.warm_ticks:,} is not valid with {what}="
+                    f"{getattr(self, what)!r}: the episode's clock would pass {MAX_TICKS:,} "
+                    f"ticks; warm_ticks + {what} must be at most that"
+                )
         for name in ("energy_weight", "requirement_penalty"):
             check_number(name, getattr(self, name), minimum=0)
         for name in ("flat_observation", "sequential_decisions", "team_reward", "info_windows"):

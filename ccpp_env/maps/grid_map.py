@@ -19,7 +19,6 @@ lines are ignored. Rows run top to bottom, moves are between 4-neighbours.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -30,6 +29,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ccpp_env.checks import finite
 from ccpp_env.maps.legend import BASE, DEFAULT_BASE_P, WALL, check_probability, merge_legend
 
 SEPARATOR = "---"
@@ -45,15 +45,14 @@ def _readonly(a: npt.ArrayLike, dtype: Any) -> Any:
 def _check_d_req(d_req: object) -> float | None:
     if d_req is None:
         return None
-    if isinstance(d_req, Real) and not isinstance(d_req, bool):
-        value = float(d_req)
-        if math.isfinite(value) and value > 0:
-            return value
+    if isinstance(d_req, Real) and not isinstance(d_req, bool) and finite(d_req):
+        if float(d_req) > 0:
+            return float(d_req)
     raise ValueError(f"d_req must be a positive finite number or None, got {d_req!r}")
 
 
 def _check_rows(rows: tuple[str, ...]) -> tuple[int, int]:
-    """Check that rows form a non-empty rectangle with exactly one base; return its cell."""
+    """Check that rows form a non-empty rectangle with a base; return the first base's cell."""
     if not rows or not rows[0]:
         raise ValueError("empty map: the grid has no rows (or an empty first row)")
     width = len(rows[0])
@@ -63,15 +62,15 @@ def _check_rows(rows: tuple[str, ...]) -> tuple[int, int]:
                 f"ragged rows: row {i + 1} (1-based) has width {len(row)}, "
                 f"expected width {width} (the width of row 1)"
             )
-    bases = [(i, j) for i, row in enumerate(rows) for j, c in enumerate(row) if c == BASE]
+    bases = _base_cells(rows)
     if not bases:
-        raise ValueError(f"no base: the grid has no {BASE!r} cell; exactly one is required")
-    if len(bases) > 1:
-        where = ", ".join(f"(row {i + 1}, column {j + 1})" for i, j in bases)
-        raise ValueError(
-            f"more than one base: {BASE!r} at {where} (1-based); exactly one is required"
-        )
+        raise ValueError(f"no base: the grid has no {BASE!r} cell; at least one is required")
     return bases[0]
+
+
+def _base_cells(rows: tuple[str, ...]) -> tuple[tuple[int, int], ...]:
+    """The (row, col) of every base cell, in row-major order."""
+    return tuple((i, j) for i, row in enumerate(rows) for j, c in enumerate(row) if c == BASE)
 
 
 def _first_unreachable(floor: npt.NDArray[np.bool_], base: tuple[int, int]) -> tuple[int, int]:
@@ -102,7 +101,7 @@ class GridMap:
         rows: The ASCII layout, one string per row (see :mod:`ccpp_env.maps.legend`).
         p_grid: (H, W) float64 P_v of every node, 0.0 on walls (read-only).
         floor: (H, W) bool, True where a node (floor or base) exists (read-only).
-        base: (row, col) of the charging base.
+        base: (row, col) of the charging base (the first, row-major, of several).
         d_req: Requirement D_req for 20 agents (paper Table 2), or None.
         description: Free text.
     """
@@ -209,6 +208,11 @@ class GridMap:
         return _readonly(idx, np.int64)
 
     @property
+    def bases(self) -> tuple[tuple[int, int], ...]:
+        """(row, col) of every charging base, row-major; ``base`` is the first."""
+        return _base_cells(self.rows)
+
+    @property
     def base_node(self) -> int:
         """Index of the base in node order."""
         return int(self.node_index[self.base])
@@ -292,9 +296,14 @@ def parse_map(
 
     Raises:
         ValueError: On any malformed input; positions are given as 1-based row and column.
+        TypeError: For a ``text`` that is not a str, or a ``legend`` that is not a mapping.
     """
     if not isinstance(text, str):
         raise TypeError(f"text={text!r} is not valid; give the ASCII map as a str")
+    if legend is not None and not isinstance(legend, Mapping):
+        raise TypeError(
+            f"legend={legend!r} is not valid; give a mapping of symbol -> P_v, e.g. {{'x': 0.02}}"
+        )
     # Rows end at a line feed (or CR LF) only: a form feed, a vertical tab or U+2028 inside a
     # row is an unknown symbol, not a row break as str.splitlines() would make it.
     lines = text.replace("\r\n", "\n").split("\n")

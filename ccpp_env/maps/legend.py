@@ -20,10 +20,11 @@ symbol    meaning
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from numbers import Real
 from types import MappingProxyType
+
+from ccpp_env.checks import finite
 
 WALL = "#"
 BASE = "B"
@@ -70,10 +71,10 @@ def check_probability(value: object, what: str) -> float:
     Raises:
         ValueError: If the value is not a real number, not finite or outside [0, 1].
     """
-    if isinstance(value, bool) or not isinstance(value, Real):
+    if isinstance(value, bool) or not isinstance(value, Real) or not finite(value):
         raise ValueError(f"{what} must be a finite float in [0, 1], got {value!r}")
     p = float(value)
-    if not math.isfinite(p) or not 0.0 <= p <= 1.0:
+    if not 0.0 <= p <= 1.0:
         raise ValueError(f"{what} must be a finite float in [0, 1], got {value!r}")
     return p
 

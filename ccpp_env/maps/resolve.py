@@ -22,12 +22,15 @@ def resolve_map(
 
     Raises:
         ValueError: for both a ``map_name`` and a ``map_str``, or options of another kind of map.
-        TypeError: for a ``map_str`` that is not a str, or ``map_options`` not a mapping.
+        TypeError: for a ``map_str`` that is not a str, or ``map_options`` not a mapping of
+            option names.
     """
-    if map_options is not None and not isinstance(map_options, Mapping):
+    if map_options is not None and (
+        not isinstance(map_options, Mapping) or not all(isinstance(k, str) for k in map_options)
+    ):
         raise TypeError(
-            f"map_options={map_options!r} is not valid; give a dict of layout options, "
-            "e.g. {'share': 0.5}"
+            f"map_options={map_options!r} is not valid; give a dict of layout options by "
+            "name, e.g. {'share': 0.5}"
         )
     if map_str is not None:
         if not isinstance(map_str, str):

@@ -64,24 +64,52 @@ def predicted_battery(routes: Routes, crews: Crews, params: PlanParams, k: int, 
 
 
 @kernel
-def meeting(graph: Graph, routes: Routes, k: int, t: int) -> tuple[int, int, int]:
+def meeting(
+    graph: Graph, routes: Routes, search: np.ndarray, k: int, t: int
+) -> tuple[int, int, int]:
     """Where a relief that leaves the base at tick t meets slot k's cursor.
 
     Returns:
         (tau, x, steps): the first tick tau >= t whose cursor node x is at most tau - t moves
-        from the base, and how many times the cursor steps in ticks t..tau.
+        from the base, and how many times the cursor steps in ticks t..tau (x differs from
+        the node of the tick before).
+
+    The search takes up where slot k's last one stopped (``search[k]``, ``Crews.search``),
+    and stores where this one stops. Whether tick tau meets a departure at t, d(base, x_tau)
+    <= tau - t, only gets harder as t grows (x_tau, the cursor's node, does not depend on t):
+    so every tick that failed the search from t0 fails from t > t0 too, and tau never
+    decreases in t. The search from t >= t0 therefore starts at the last tick the one from t0
+    looked at (its tau, or its limit less one) unless t has passed it, and the steps of ticks
+    t0..t - 1 are taken off the count. Called one tick later each time, a slot's searches
+    look at each tick about once: amortised O(1) per call, not a walk along the cursor's path.
     """
     w = routes.slot_walk[k]
     length = routes.walk_start[w + 1] - routes.walk_start[w]
     limit = t + int(length / routes.walk_speed[w]) + 2 * length + 2
-    previous, steps = cursor_node(routes, k, t - 1), 0
-    for tau in range(t, limit):
+    t0, scanned, steps = search[k, 0], search[k, 1], search[k, 2]
+    if t0 < 0 or t < t0 or t > scanned:  # nothing to take up: search from t afresh
+        scanned, steps = t - 1, 0
+        previous = cursor_node(routes, k, scanned)
+    else:
+        previous = cursor_node(routes, k, t0 - 1)
+        for tau in range(t0, t):  # the steps of ticks t0..t - 1 are not this search's
+            x = cursor_node(routes, k, tau)
+            if x != previous:
+                steps -= 1
+                previous = x
+        previous = cursor_node(routes, k, scanned)
+        if distance(graph, graph.base, previous) <= scanned - t:
+            search[k, 0], search[k, 1], search[k, 2] = t, scanned, steps
+            return scanned, previous, steps
+    for tau in range(scanned + 1, limit):
         x = cursor_node(routes, k, tau)
         if x != previous:
             steps += 1
             previous = x
         if distance(graph, graph.base, x) <= tau - t:
+            search[k, 0], search[k, 1], search[k, 2] = t, tau, steps
             return tau, x, steps
+    search[k, 0], search[k, 1], search[k, 2] = t, limit - 1, steps
     return limit, graph.base, steps  # unreachable: a walk is closed and the map connected
 
 
@@ -121,7 +149,7 @@ def _dispatch(t: int, graph: Graph, routes: Routes, world: World, crews: Crews,
         battery = predicted_battery(routes, crews, params, k, t - 1) if a >= 0 else 0.0
         if a >= 0 and battery > b_cons * (3 * routes.far + routes.reserve + 2):
             continue  # far from needing relief: no search
-        tau, x, steps = meeting(graph, routes, k, t)
+        tau, x, steps = meeting(graph, routes, crews.search, k, t)
         if a >= 0:
             need = b_cons * (steps + distance(graph, x, graph.base) + routes.reserve + 1)
             if battery > need:

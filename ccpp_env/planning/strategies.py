@@ -127,6 +127,49 @@ def target_pgs(
     return pos  # unreachable: j < tied_total
 
 
+@inline_kernel
+def _spread(count: np.ndarray, total: int, used: int) -> None:
+    """Turn count[x], how many of ``used`` coordinates x_j equal x, into sum_j |x - x_j|.
+
+    ``total`` is sum_j x_j (the sum at x = 0). Going from x to x + 1 adds 1 for each x_j <= x
+    and takes 1 for each other x_j. In place, O(len(count)); integers, so exact.
+    """
+    below = 0  # coordinates at most x
+    for x in range(count.shape[0]):
+        here = count[x]
+        count[x] = total
+        below += here
+        total += 2 * below - used
+
+
+@kernel
+def _open_sums(
+    graph: Graph, agents: np.ndarray, i: int, include_self: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per row r and column c of an open grid, sum_j |r - r_j| and sum_j |c - c_j|.
+
+    j runs over the agents that RS sums over (all but i unless ``include_self``); on an open
+    grid sum_j d(v^j, v) is the row sum of v's row plus the column sum of v's column. O(n + H
+    + W) instead of O(n) per candidate.
+    """
+    height, width = graph.node_index.shape
+    rows = np.zeros(height, dtype=np.int64)
+    cols = np.zeros(width, dtype=np.int64)
+    row_total, col_total, used = 0, 0, 0
+    for j in range(agents.shape[0]):
+        if j != i or include_self:
+            u = agents[j].position
+            r, c = graph.rc[u, 0], graph.rc[u, 1]
+            rows[r] += 1
+            cols[c] += 1
+            row_total += r
+            col_total += c
+            used += 1
+    _spread(rows, row_total, used)
+    _spread(cols, col_total, used)
+    return rows, cols
+
+
 @kernel
 def target_repulsive(
     graph: Graph,
@@ -144,12 +187,21 @@ def target_repulsive(
     True) follows the text [fix]. Sums run over the other agents unless ``include_self``.
     Samples are drawn with replacement [recon] unless ``distinct``; ties are broken at random.
     ``agents`` is ``World.agents`` (their ``position`` fields are v^j(t)).
+
+    On an open grid the sums come from per-row and per-column sums (``_open_sums``): O(1)
+    per candidate, the same integers, so the same choice and the same random draws as the
+    sum over the agents, which walled maps (the distance table) keep.
     """
     pos = agents[i].position
     m = graph.p.shape[0]
     best_v, best_score, ties = pos, 0.0, 0
     n_samples = min(n_rep, m - 1) if distinct else n_rep
     drawn = np.empty(n_samples if distinct else 0, dtype=np.int64)
+    split = graph.open_grid
+    if split:
+        row_sum, col_sum = _open_sums(graph, agents, i, include_self)
+    else:
+        row_sum, col_sum = np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
     for s in range(n_samples):
         v = random_node(m, pos, rng)
         while distinct and v in drawn[:s]:
@@ -157,9 +209,12 @@ def target_repulsive(
         if distinct:
             drawn[s] = v
         total = 0
-        for j in range(agents.shape[0]):
-            if j != i or include_self:
-                total += distance(graph, agents[j].position, v)
+        if split:
+            total = row_sum[graph.rc[v, 0]] + col_sum[graph.rc[v, 1]]
+        else:
+            for j in range(agents.shape[0]):
+                if j != i or include_self:
+                    total += distance(graph, agents[j].position, v)
         take, best_score, ties = offer(float(total if farthest else -total), best_score, ties, rng)
         if take:
             best_v = v

@@ -92,6 +92,10 @@ class Crews(NamedTuple):
         crew_since: (n_slots,) int64 the tick it took the slot over (its meeting tick).
         role: (n,) int64 each robot's ``Role``.
         slot: (n,) int64 each robot's slot (-1: none).
+        search: (n_slots, 3) int64 each slot's last meeting search (``meeting``):
+            its departure tick (-1: none yet), the last tick it looked at, and the cursor's
+            steps it counted. A fact about the routes alone: no state of the episode makes
+            it stale.
     """
 
     crew: np.ndarray
@@ -103,6 +107,7 @@ class Crews(NamedTuple):
     crew_since: np.ndarray
     role: np.ndarray
     slot: np.ndarray
+    search: np.ndarray
 
 
 def init_crews(n_slots: int, n_agents: int) -> Crews:
@@ -117,6 +122,7 @@ def init_crews(n_slots: int, n_agents: int) -> Crews:
         crew_since=np.zeros(n_slots, dtype=np.int64),
         role=np.zeros(n_agents if n_slots > 0 else 0, dtype=np.int64),
         slot=np.full(n_agents if n_slots > 0 else 0, -1, dtype=np.int64),
+        search=np.full((n_slots, 3), -1, dtype=np.int64),
     )
 
 

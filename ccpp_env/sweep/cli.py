@@ -13,7 +13,7 @@ from ccpp_env.cli_options import (
     split_assignment,
 )
 from ccpp_env.sweep.runner import BACKENDS, run_sweep
-from ccpp_env.sweep.spec import expand_grid
+from ccpp_env.sweep.spec import expand_grid, expand_tasks
 
 
 def _options(items: list[str]) -> dict[str, list[Any]]:
@@ -41,7 +41,12 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
         help="run a grid of trials into a SQLite results file (resumable)",
         description="Run every missing trial of a grid; each finished trial is one row of --db.",
     )
-    parser.add_argument("--maps", default="all", help="comma-separated maps or all (default: all)")
+    parser.add_argument("--maps", default=None, help="comma-separated maps or all (default: all)")
+    parser.add_argument(
+        "--task", default=None, metavar="NAME[,NAME...]",
+        help="named tasks instead of --maps (ccpp tasks lists them): each sets its map, robots "
+        "and model options",
+    )  # fmt: skip
     parser.add_argument(
         "--strategies", default="all", help="comma-separated strategies or all (default: all)"
     )
@@ -59,8 +64,9 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
         "--ticks", type=int, default=500_000, help="ticks per trial (default: 500000)"
     )
     parser.add_argument(
-        "--agents", default="20", help="comma-separated numbers of agents (default: 20)"
-    )
+        "--agents", default=None,
+        help="comma-separated numbers of agents (default: 20, or each task's)",
+    )  # fmt: skip
     parser.add_argument(
         "--option",
         action="append",
@@ -90,15 +96,29 @@ def _seed_text(seeds: list[int]) -> str:
 def sweep_command(args: argparse.Namespace) -> int:
     """Expand the grid of ``ccpp sweep`` and run what is missing."""
     modes = "charge,dock" if args.return_modes == "both" else args.return_modes
-    agents = [int(n) for n in str(args.agents).split(",")]
-    specs = expand_grid(
-        args.maps, args.strategies, args.regimes, args.seeds, agents, args.ticks, modes,
-        _options(args.option),
-    )  # fmt: skip
+    agents = None if args.agents is None else [int(n) for n in str(args.agents).split(",")]
+    options = _options(args.option)
+    if args.task is not None:
+        if args.maps is not None:
+            raise UsageError(
+                f"give --task or --maps, not both: the task sets the map (--task {args.task}, "
+                f"--maps {args.maps})"
+            )
+        specs = expand_tasks(args.task, args.strategies, args.regimes, args.seeds, agents,
+                             args.ticks, modes, options)  # fmt: skip
+        where = f"tasks {args.task}"
+    else:
+        maps = args.maps or "all"
+        specs = expand_grid(
+            maps, args.strategies, args.regimes, args.seeds, agents or [20], args.ticks, modes,
+            options,
+        )  # fmt: skip
+        where = f"maps {maps}"
+    shown = args.agents or ("each task's" if args.task else "20")
     print(
-        f"ccpp sweep: {len(specs)} trials of {args.ticks} ticks (maps {args.maps}, strategies "
+        f"ccpp sweep: {len(specs)} trials of {args.ticks} ticks ({where}, strategies "
         f"{args.strategies}, regimes {args.regimes}, seeds {_seed_text(args.seeds)}, agents "
-        f"{args.agents}) into {args.db}",
+        f"{shown}) into {args.db}",
         flush=True,
     )
     summary = run_sweep(

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -18,7 +19,7 @@ from ccpp_env.config import (
     STRATEGIES,
     ModelConfig,
 )
-from ccpp_env.maps import MAP_NAMES
+from ccpp_env.maps import MAP_NAMES, resolve_map
 
 
 @dataclass(frozen=True)
@@ -26,13 +27,20 @@ class TrialSpec:
     """One ``run_trial`` call of a sweep.
 
     Attributes:
-        map_name: paper map.
+        map_name: paper map; with ``map_str``, the name of that map (a label).
         strategy: target decision strategy.
         regime: behaviour regime.
         seed: seed.
         n_agents: number of agents.
         ticks: ticks.
         options: other ModelConfig fields, as sorted (name, value) pairs.
+        map_str: an ASCII map instead of the paper map (a task's, ``ccpp_env.tasks``).
+        map_options: layout options of the paper map, as sorted (name, value) pairs.
+        legend: extra dirt symbols of ``map_str``, as sorted (symbol, P_v) pairs.
+
+    The key is the trial's whole configuration: the map's text or name and options, the
+    fleet, every option. The three map fields enter it only when set, so the keys of
+    paper-map trials are those of the sweeps stored before they existed.
     """
 
     map_name: str
@@ -42,13 +50,20 @@ class TrialSpec:
     n_agents: int = 20
     ticks: int = 500_000
     options: tuple[tuple[str, Any], ...] = field(default=())
+    map_str: str | None = None
+    map_options: tuple[tuple[str, Any], ...] = field(default=())
+    legend: tuple[tuple[str, float], ...] = field(default=())
 
     def __post_init__(self) -> None:
         ModelConfig.from_options(  # validates every value, names the bad one
             strategy=self.strategy, regime=self.regime, n_agents=self.n_agents,
             **dict(self.options),
         )  # fmt: skip
-        check_choice("map_name", self.map_name, MAP_NAMES)
+        if self.map_str is None:
+            check_choice("map_name", self.map_name, MAP_NAMES)
+        elif not isinstance(self.map_name, str) or not self.map_name:
+            raise ValueError(f"map_name={self.map_name!r} is not valid; name the map_str's map")
+        _check_map(self.map_name, self.map_str, self.map_options, self.legend)
         check_int("ticks", self.ticks)
 
     @property
@@ -57,9 +72,14 @@ class TrialSpec:
         return str(dict(self.options).get("return_mode", "charge"))
 
     def as_dict(self) -> dict[str, Any]:
-        """A JSON-ready description (options as a mapping)."""
+        """A JSON-ready description (options as a mapping; map fields only when set)."""
         data = asdict(self)
         data["options"] = dict(self.options)
+        for name in ("map_str", "map_options", "legend"):
+            if getattr(self, name):
+                data[name] = dict(data[name]) if name != "map_str" else data[name]
+            else:
+                del data[name]
         return data
 
     @property
@@ -70,10 +90,27 @@ class TrialSpec:
 
     def run_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of ``run_trial``."""
+        maps: dict[str, Any] = {"map_name": self.map_name}
+        if self.map_str is not None:
+            maps = {"map_str": self.map_str}
+        if self.map_options:
+            maps["map_options"] = dict(self.map_options)
+        if self.legend:
+            maps["legend"] = dict(self.legend)
         return dict(
-            map_name=self.map_name, strategy=self.strategy, regime=self.regime,
-            ticks=self.ticks, seed=self.seed, n_agents=self.n_agents, **dict(self.options),
+            **maps, strategy=self.strategy, regime=self.regime, ticks=self.ticks,
+            seed=self.seed, n_agents=self.n_agents, **dict(self.options),
         )  # fmt: skip
+
+
+@functools.lru_cache(maxsize=64)
+def _check_map(
+    map_name: str, map_str: str | None, map_options: tuple[tuple[str, Any], ...],
+    legend: tuple[tuple[str, float], ...],
+) -> None:  # fmt: skip
+    """Parse the map once per distinct map of a grid (a bad one raises its error)."""
+    resolve_map(None if map_str else map_name, map_str, dict(map_options) or None,
+                dict(legend) or None)  # fmt: skip
 
 
 def _names(
@@ -108,13 +145,69 @@ def expand_grid(
     count (0..n-1) or the seeds themselves. ``options`` maps ModelConfig fields to the values
     to sweep.
     """
+    return [
+        TrialSpec(map_name, strategy, regime, seed, agents, ticks, extra)
+        for map_name in _names(maps, MAP_NAMES, "maps")
+        for strategy, regime, agents, extra, seed in _cells(
+            strategies, regimes, seeds, n_agents, return_modes, options
+        )
+    ]
+
+
+def expand_tasks(
+    tasks: str | Sequence[str],
+    strategies: str | Sequence[str] = "all",
+    regimes: str | Sequence[str] = "all",
+    seeds: int | Sequence[int] = 5,
+    n_agents: Sequence[int] | None = None,
+    ticks: int = 500_000,
+    return_modes: str | Sequence[str] = ("charge",),
+    options: Mapping[str, Sequence[Any]] | None = None,
+) -> list[TrialSpec]:
+    """``expand_grid`` over named tasks (``ccpp_env.tasks``) instead of maps.
+
+    Each task gives its map, its fleet (unless ``n_agents`` says otherwise) and its model
+    options, over which the swept ``options`` win; its env options do not apply to trials.
+    A task's trial is keyed by what it runs, not by the task's name: a paper task's trials
+    are those of its map (``expand_grid``) with the same options.
+    """
+    from ccpp_env.tasks import get_task
+
+    chosen = [get_task(name) for name in (tasks.split(",") if isinstance(tasks, str) else tasks)]
+    specs = []
+    for task in chosen:
+        kwargs = task.trial_kwargs()
+        agents = [kwargs.pop("n_agents")] if n_agents is None else list(n_agents)
+        kwargs.pop("n_agents", None)
+        maps = {name: kwargs.pop(name) for name in ("map_name", "map_str", "map_options",
+                                                     "legend") if name in kwargs}  # fmt: skip
+        for strategy, regime, count, extra, seed in _cells(
+            strategies, regimes, seeds, agents, return_modes, options
+        ):
+            merged = tuple(sorted({**kwargs, **dict(extra)}.items()))
+            specs.append(TrialSpec(
+                task.map_label, strategy, regime, seed, count, ticks, merged,
+                map_str=maps.get("map_str"),
+                map_options=tuple(sorted(maps.get("map_options", {}).items())),
+                legend=tuple(sorted(maps.get("legend", {}).items())),
+            ))  # fmt: skip
+    return specs
+
+
+def _cells(
+    strategies: str | Sequence[str],
+    regimes: str | Sequence[str],
+    seeds: int | Sequence[int],
+    n_agents: Sequence[int],
+    return_modes: str | Sequence[str],
+    options: Mapping[str, Sequence[Any]] | None,
+) -> Iterator[tuple[str, str, int, tuple[tuple[str, Any], ...], int]]:
+    """(strategy, regime, agents, options, seed) of every cell of a grid, for one map."""
     seed_list = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
     modes = _names(return_modes, RETURN_MODES, "return_modes")
     grid_options = dict(options or {})
     option_names = sorted(grid_options)
-    specs = []
-    for map_name, strategy, regime, agents, values, seed in itertools.product(
-        _names(maps, MAP_NAMES, "maps"),
+    for strategy, regime, agents, values, seed in itertools.product(
         _names(strategies, STRATEGIES, "strategies", PAPER_STRATEGIES),
         _names(regimes, REGIMES, "regimes", PAPER_REGIMES),  # all: the paper's
         n_agents,
@@ -127,9 +220,4 @@ def expand_grid(
             extra = dict(zip(option_names, values, strict=True))
             if mode is not None and mode != "charge":
                 extra["return_mode"] = mode
-            specs.append(
-                TrialSpec(
-                    map_name, strategy, regime, seed, agents, ticks, tuple(sorted(extra.items()))
-                )
-            )
-    return specs
+            yield strategy, regime, agents, tuple(sorted(extra.items())), seed
