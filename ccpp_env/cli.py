@@ -36,6 +36,7 @@ from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.record import add_record
 from ccpp_env.sweep.cli import add_report, add_sweep
+from ccpp_env.tasks_cli import add_tasks
 from ccpp_env.trial import default_warmup, run_trial
 
 
@@ -143,6 +144,7 @@ COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     add_report,
     add_diagnose,
     add_record,
+    add_tasks,
 )
 #: Entry-point group through which other packages contribute subcommands (the baselines
 #: contribute ``train`` and ``evaluate``): each entry point is an ``add_<name>`` function.

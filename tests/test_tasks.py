@@ -316,3 +316,12 @@ def test_the_tasks_document_examples_run(registry):
         short_block = block.replace("100_000", "5_000").replace("10_000", "500")
         exec(compile(short_block, str(path), "exec"), {})
     assert get_task("paper-b-mixed-v0").model_options["b_max"][-1] == 1350.0
+
+
+def test_ccpp_tasks_lists_every_task(capsys):
+    from ccpp_env.cli import main
+    from ccpp_env.tasks import task_names
+
+    assert main(["tasks"]) == 0
+    listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()[1:]]
+    assert listed == list(task_names())
