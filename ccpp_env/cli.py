@@ -29,6 +29,7 @@ from ccpp_env.cli_options import (
     add_model_options,
     model_options,
     split_assignment,
+    window_of,
 )
 from ccpp_env.core.jit import announce_compilation
 from ccpp_env.diagnostics import add_diagnose
@@ -67,7 +68,7 @@ def add_run(commands: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--warmup", type=int, default=None, metavar="TICKS",
         help="burn-in: the means are over the windows after it (default: 50000, or a tenth "
-        "of a shorter trial)",
+        "of a shorter trial, at most the start of the last --window)",
     )  # fmt: skip
     parser.add_argument(
         "--no-progress", action="store_true", help="no progress bar (shown from 100000 ticks)"
@@ -94,15 +95,19 @@ def run_command(args: argparse.Namespace) -> int:
             map_options[name] = ast.literal_eval(text)
         except (ValueError, SyntaxError):
             map_options[name] = text
+    options = model_options(args)
+    warmup = args.warmup
+    if warmup is None:  # the default burn-in, of the window the user set
+        warmup = default_warmup(args.ticks, window_of(options))
     result = run_trial(
         args.map,
         ticks=args.ticks,
         seed=args.seed,
-        warmup=default_warmup(args.ticks) if args.warmup is None else args.warmup,
+        warmup=warmup,
         map_str=map_str,
         map_options=map_options,
         progress=not args.no_progress and args.ticks >= 100_000,
-        **model_options(args),
+        **options,
     )
     if not args.json:
         print(result.summary())

@@ -148,6 +148,16 @@ def model_options(args: argparse.Namespace) -> dict[str, Any]:
     return options
 
 
+def window_of(options: dict[str, Any]) -> int:
+    """The D/C window of a trial with the model ``options`` of the command line.
+
+    The one the user set (``--window``, ``--option window=...``), else the default: what the
+    default burn-in, ``default_warmup(ticks, window)``, must follow. A bad option raises the
+    error ``run_trial`` would.
+    """
+    return int(ModelConfig.from_options(**options).window)
+
+
 #: What ``--seeds`` takes, in every command's help.
 SEEDS_HELP = "one seed N, seeds A-B (both included) or a list a,b,c"
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.cli_options import add_model_options, model_options, parse_seeds
+from ccpp_env.cli_options import add_model_options, model_options, parse_seeds, window_of
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.planning.codes import Check
 from ccpp_env.trial import TrialResult, default_warmup, run_trial
@@ -107,7 +107,9 @@ def diagnose_command(args: argparse.Namespace) -> int:
     """Run the cell of ``ccpp diagnose`` and print its table."""
     options: dict[str, Any] = model_options(args)
     options.setdefault("regime", "both")
-    warmup = default_warmup(args.ticks) if args.warmup is None else args.warmup
+    warmup = args.warmup
+    if warmup is None:  # the default burn-in, of the window the user set
+        warmup = default_warmup(args.ticks, window_of(options))
     results = [
         run_trial(
             args.map, ticks=args.ticks, seed=seed, warmup=warmup, record_checks=True, **options

@@ -17,6 +17,8 @@ import pytest
 import ccpp_env
 from ccpp_env import cli
 from ccpp_env.config import ModelConfig
+from ccpp_env.sweep import ResultStore
+from ccpp_env.sweep.report import summarize
 
 TINY_MAP = "#####\n#.B.#\n#r.g#\n#####\n"
 
@@ -277,6 +279,29 @@ def test_diagnose_prints_a_row_per_kind_of_test(capsys):
     out = capsys.readouterr().out
     assert "tests after a burn-in of 300 ticks" in out
     assert [line.split()[0] for line in out.splitlines()[2:]] == ["wait", "dock", "return", "all"]
+
+
+def test_the_default_burn_in_follows_the_window_the_user_set(capsys, tmp_path):
+    # was default_warmup(ticks) of the default 100-tick window: 100 ticks, which a trial of
+    # one 1000-tick window refuses (its means need a window after the burn-in), though the
+    # user gave no --warmup; the report measured no window at all (NaN)
+    trial = ccpp_env.run_trial("d", "pgs", ticks=1000, n_agents=3, window=1000)
+    for option in (["--window", "1000"], ["--option", "window=1000"]):
+        data = run_json(capsys, "--map", "d", "--strategy", "pgs", "--ticks", "1000",
+                        "--agents", "3", *option)  # fmt: skip
+        assert (data["warmup"], data["D_mean"]) == (0, trial.D_mean)
+    assert run_json(capsys, "--map", "d", "--ticks", "1000", "--agents", "3")["warmup"] == 100
+    argv = ["diagnose", "--map", "d", "--ticks", "1000", "--agents", "3", "--window", "1000"]
+    assert cli.main(argv) == 0
+    assert "tests after a burn-in of 0 ticks" in capsys.readouterr().out
+    db = str(tmp_path / "results.sqlite")
+    argv = ["sweep", "--maps", "d", "--strategies", "pgs", "--regimes", "usual", "--seeds",
+            "0", "--ticks", "1000", "--agents", "3", "--option", "window=1000", "--db", db,
+            "--workers", "1", "--no-progress"]  # fmt: skip
+    assert cli.main(argv) == 0
+    with ResultStore(db) as store:
+        (row,) = summarize(store.rows())
+    assert (row["warmup"], row["D_mean"]) == (0, trial.D_mean)
 
 
 def test_ctrl_c_ends_in_one_line_and_exit_code_130(capsys, monkeypatch):

@@ -135,6 +135,29 @@ def test_get_map_bad_name_and_option():
         get_map("a", shares=0.5)
 
 
+@pytest.mark.parametrize("bases", [["x"], ("centre",), None, "x", 1])
+def test_get_map_bad_bases_is_a_value_error_naming_it(bases):
+    # a list was a TypeError (unhashable type: 'list') that did not name bases
+    message = f"bases={bases!r} is not valid; use one of 'centre', 'corners', 'blocks'"
+    with pytest.raises(ValueError) as error:
+        get_map("d", bases=bases)
+    assert str(error.value) == message
+
+
+def test_bases_off_a_small_map_are_off_the_map_not_a_wall():
+    # was "cell (row -14, column -14) is a wall" for a cell that is not on the map at all
+    with pytest.raises(ValueError) as error:
+        get_map("a", bases="blocks", half_size=10)
+    assert str(error.value) == (
+        "bases='blocks' is not valid with half_size=10: its base at (x, y) = (-25, 25) is off "
+        "the map, whose x and y lie in [-10, 10]; bases='blocks' needs half_size >= 25"
+    )
+    with pytest.raises(ValueError, match=r"half_size=24: its base at \(x, y\) = \(-25, 25\)"):
+        get_map("a", bases="blocks", half_size=24)
+    edge = get_map("a", bases="blocks", half_size=25)  # the blocks' centres are its corners
+    assert (edge.height, edge.bases) == (51, ((0, 0), (0, 50), (50, 0), (50, 50)))
+
+
 @pytest.mark.parametrize(
     ("name", "options", "param"),
     [

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import warnings
 from decimal import Decimal
 from fractions import Fraction
@@ -26,7 +27,11 @@ import ccpp_env
 from ccpp_env.config import CHOICES, REGIMES, STRATEGIES, ModelConfig
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
 from ccpp_env.envs.config import ENV_FIELDS, EnvConfig
-from ccpp_env.maps import GridMap, parse_map
+from ccpp_env.envs.copies import FLOAT_MAX
+from ccpp_env.envs.observations import Scalar, _squash
+from ccpp_env.maps import MAP_NAMES, GridMap, parse_map
+from ccpp_env.maps.layouts import MAX_HALF_SIZE, _half_size
+from ccpp_env.planning.codes import Gain
 from ccpp_env.trial import default_warmup
 
 #: What every property test shares: the same examples on every run, no time limit per example.
@@ -414,14 +419,6 @@ def _legal_actions(rng: np.random.Generator, masks: dict[str, np.ndarray]) -> di
     return actions
 
 
-#: Below this D_req, D_t / D_req overflows: NaN observations and rewards (see the xfail tests).
-TINY_D_REQ = 1e-300
-
-
-def _sane_requirement(env: Any) -> bool:
-    return env.d_req is None or env.d_req >= TINY_D_REQ
-
-
 def _check_env_state(env: Any, observations: dict, infos: dict) -> None:
     dirt = env.episode.dirt.counters
     assert dirt[ARRIVED] == dirt[VACUUMED] + dirt[REMAINING]
@@ -431,7 +428,8 @@ def _check_env_state(env: Any, observations: dict, infos: dict) -> None:
     # every robot, or with robots that fail and join: the working ones and those just stopped
     assert set(env.agents) <= set(observations) == set(infos) <= set(env.possible_agents)
     for agent, obs in observations.items():
-        assert env.observation_space(agent).contains(obs) or not _sane_requirement(env)
+        assert env.observation_space(agent).contains(obs)
+        assert math.isfinite(infos[agent]["cost"])
         assert infos[agent]["dirt"] == dirt[REMAINING]
         assert infos[agent]["tick"] == env.tick
     assert env.state_space.contains(env.state())
@@ -457,8 +455,8 @@ def check_env(kwargs: dict[str, Any], seed: Any, steps: int, actions_seed: int) 
             warnings.simplefilter("ignore")
             observations, rewards, terminations, truncations, infos = env.step(actions)
         _check_env_state(env, observations, infos)
-        # -inf is a huge price's (energy_weight=1e308); NaN would be a bug
-        assert not any(math.isnan(r) for r in rewards.values()) or not _sane_requirement(env)
+        # finite, even for a huge price (energy_weight=1e308) or a subnormal D_req
+        assert all(math.isfinite(r) for r in rewards.values())
         assert not any(terminations.values()) or env.config.has_events
         assert env.tick >= tick
         tick = env.tick
@@ -704,45 +702,72 @@ def test_env_ticks_beyond_the_clock_raise_value_error(kwargs, match):
         ccpp_env.parallel_env(**{**TINY_ENV, **kwargs})
 
 
-# ---------------------------------------------------------------------------- known, not fixed here
-# Bugs outside the validation code: strict, so that the fix shows as an XPASS to remove.
+# ---------------------------------------------------------------------------- a subnormal D_req
+# D_t / D_req overflows to inf: the observation's x / (1 + x) was NaN, and so was the dirt
+# reward (its requirement penalty 0 times the excess inf).
 
 
-@pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason="observations.py: x / (1 + x) is NaN for x = inf"
-)
+def test_squash_maps_inf_to_its_limit_one():
+    assert (_squash(0.0), _squash(3.0), _squash(1e308), _squash(math.inf)) == (0.0, 0.75, 1.0, 1.0)
+
+
 def test_observation_with_a_subnormal_d_req_stays_in_its_space():
-    env = ccpp_env.parallel_env(**TINY_ENV, d_req=5e-324)
+    env = ccpp_env.parallel_env(**TINY_ENV, d_req=5e-324, flat_observation=True)
     observations, infos = env.reset(seed=0)
     rng = np.random.default_rng(0)
+    seen = set()
     for _ in range(4):  # robots that move see EL > 0: x = m EV / D_req = inf
         actions = _legal_actions(rng, {a: infos[a]["action_mask"] for a in env.agents})
         observations, _, _, _, infos = env.step(actions)
         assert all(env.observation_space(a).contains(o) for a, o in observations.items())
+        seen |= {float(o[Scalar.REQUIREMENT]) for o in observations.values()}
+    assert seen == {1.0}  # x = m EV / D_req = inf, squashed to its limit 1 (was NaN)
 
 
-@pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason="copies._reward: penalty 0 times excess inf"
-)
-def test_dirt_reward_with_a_subnormal_d_req_is_not_nan():
+def test_dirt_reward_with_a_subnormal_d_req_is_the_dirt_vacuumed():
     env = ccpp_env.parallel_env(**TINY_ENV, d_req=5e-324, reward="dirt")
+    _, infos = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        actions = _legal_actions(rng, {a: infos[a]["action_mask"] for a in env.agents})
+        _, rewards, _, _, infos = env.step(actions)
+        vacuumed = env.copy.episode.control.gains[:, Gain.DIRT].tolist()
+        assert rewards == dict(zip(env.possible_agents, vacuumed, strict=True))
+
+
+@pytest.mark.parametrize("team_reward", [False, True])
+def test_paper_reward_and_cost_with_a_subnormal_d_req_are_the_largest_float(team_reward):
+    env = ccpp_env.parallel_env(**TINY_ENV, d_req=5e-324, team_reward=team_reward)
     env.reset(seed=0)
-    rewards = [env.step({})[1] for _ in range(4)]
-    assert not any(math.isnan(r) for step in rewards for r in step.values())
+    dirty = 0
+    for _ in range(4):
+        _, rewards, _, _, infos = env.step({})
+        if infos["robot_0"]["dirt"] > 0:  # excess D_t / D_req - 1 = inf
+            dirty += 1
+            assert rewards == {"robot_0": -FLOAT_MAX, "robot_1": -FLOAT_MAX}
+            assert infos["robot_0"]["cost"] == FLOAT_MAX == sys.float_info.max
+    assert dirty > 0
 
 
-@pytest.mark.xfail(
-    strict=True, raises=MemoryError, reason="layouts._int has no maximum for half_size"
-)
 def test_a_huge_half_size_raises_value_error_not_memory_error():
-    with pytest.raises(ValueError, match="half_size"):
-        ccpp_env.get_map("b", half_size=10**5)
+    # was MemoryError: layouts._int had no maximum
+    message = (r"half_size=100000 is not valid; it must be an int in \[1, 1000\] \(a grid of at "
+               r"most 2001 x 2001 nodes\)")  # fmt: skip
+    for name in MAP_NAMES:
+        with pytest.raises(ValueError, match=message):
+            ccpp_env.get_map(name, half_size=10**5)
+    assert (_half_size(1), _half_size(MAX_HALF_SIZE)) == (1, 1000)
+    with pytest.raises(ValueError, match=r"half_size=1001 is not valid"):
+        _half_size(1001)
 
 
-@pytest.mark.xfail(strict=True, reason="tours._robots_needed: speed 0 (ZeroDivisionError, NaN)")
-def test_tours_with_a_huge_d_req_runs_or_names_it():
+def test_tours_with_a_huge_d_req_runs():
+    # was ZeroDivisionError (a cursor's speed 0) and NaN (inf / inf) in tours._robots_needed;
+    # the periods are capped at MAX_PERIOD, so a larger D_req plans as 1e20 does
     for map_str in ("B.x\n.x.", "xxxx\nxBxx\nxxxx"):
-        try:
-            ccpp_env.run_trial(**{**TINY, "map_str": map_str}, strategy="tours", d_req=1e308)
-        except ValueError as error:
-            assert "d_req" in str(error)
+        huge, large = (
+            ccpp_env.run_trial(**{**TINY, "map_str": map_str}, strategy="tours", d_req=d_req)
+            for d_req in (1e308, 1e20)
+        )
+        np.testing.assert_array_equal(huge.D, large.D)
+        np.testing.assert_array_equal(huge.C, large.C)

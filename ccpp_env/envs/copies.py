@@ -57,7 +57,8 @@ class RewardParams(NamedTuple):
 
     r_i = ``dirt_weight`` L(i) - ``energy_weight`` E(i) - ``requirement_penalty`` excess,
     summed over the step's ticks; the weights are 0 where the reward leaves a term out; with
-    ``team`` every robot receives the fleet's mean.
+    ``team`` every robot receives the fleet's mean. A reward beyond the float range is held at
+    +-``FLOAT_MAX``.
     """
 
     dirt_weight: float
@@ -122,8 +123,8 @@ def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
         flags[Flag.DECIDING] = planner.mode == Mode.DECIDE if moves else planner.awaiting
         flags[Flag.CHECKPOINT] = planner.awaiting and planner.checkpoint
         flags[Flag.CHARGED] = planner.awaiting and planner.charged
-    observe(graph, world, fleet, static.obs, copy.coarse_map, copy.obs_rng, copy.observations,
-            one_tick)  # fmt: skip
+    observe(graph, episode.rates.p, world, fleet, static.obs, copy.coarse_map, copy.obs_rng,
+            copy.observations, one_tick, not sim.params.known_p)  # fmt: skip
 
 
 @kernel
@@ -135,18 +136,30 @@ def start_copy(statics: Sequence[EnvStatic], copies: Sequence[EnvCopy], k: int) 
     observe_copy(static, copy, False)
 
 
+#: The largest float. A reward beyond it is held there, so that every reward is finite: the
+#: excess D_t / D_req - 1 overflows to inf under a subnormal D_req, and a huge price overflows.
+FLOAT_MAX = float(np.finfo(np.float64).max)
+
+
+@kernel
+def _saturate(x: float) -> float:
+    """``x`` held within [-FLOAT_MAX, FLOAT_MAX] (a finite ``x`` is returned as it is)."""
+    return min(max(x, -FLOAT_MAX), FLOAT_MAX)
+
+
 @kernel
 def _reward(params: RewardParams, gains: np.ndarray, rewards: np.ndarray) -> None:
     total = 0.0
     for i in range(rewards.shape[0]):
-        rewards[i] = (
-            params.dirt_weight * gains[i, Gain.DIRT]
-            - params.energy_weight * gains[i, Gain.ENERGY]
-            - params.requirement_penalty * gains[i, Gain.EXCESS]
+        reward = (
+            params.dirt_weight * gains[i, Gain.DIRT] - params.energy_weight * gains[i, Gain.ENERGY]
         )
+        if params.requirement_penalty != 0.0:  # a weight of 0 leaves the term out (0 inf: NaN)
+            reward -= params.requirement_penalty * gains[i, Gain.EXCESS]
+        rewards[i] = _saturate(reward)
         total += rewards[i]
     if params.team:
-        rewards[:] = total / rewards.shape[0]
+        rewards[:] = _saturate(total / rewards.shape[0])
 
 
 @kernel

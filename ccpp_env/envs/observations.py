@@ -1,14 +1,17 @@
 """What each robot observes: only what a robot of the paper may know (Sec. 3.2).
 
-Its own position, battery and charging state; the expected dirt EL_t (visit times are shared,
-P_v is given) and the other robots' positions in a local window; a coarse map of EL over the
-whole floor; its requirement estimate (eq. 9) relative to D_req and its self-contribution Imp
-(eq. 12, with U_f = 0 as a move-level agent has no planned path). Unbounded quantities x >= 0
-are squashed to x / (1 + x), so every channel lies in [0, 1].
+Its own position, battery and charging state; the expected dirt EL_t (visit times are shared;
+P_v is given, or with ``known_p=False`` the fleet's estimate of it) and the other robots'
+positions in a local window; a coarse map of EL over the whole floor; its requirement estimate
+(eq. 9) relative to D_req and its self-contribution Imp (eq. 12, with U_f = 0 as a move-level
+agent has no planned path). Unbounded quantities x >= 0 are squashed to x / (1 + x), so every
+channel lies in [0, 1] (an x that overflows to inf, as |V| EV / D_req does for a subnormal
+D_req, is squashed to the limit 1).
 """
 
 from __future__ import annotations
 
+import math
 from enum import IntEnum
 from typing import NamedTuple
 
@@ -76,14 +79,14 @@ class CoarseMap(NamedTuple):
     seen_visit: np.ndarray
 
 
-def init_coarse_map(graph: Graph, coarse: int) -> CoarseMap:
-    """The sums at tick 0 (every node last cleaned at tick 0)."""
+def init_coarse_map(graph: Graph, coarse: int, p: np.ndarray) -> CoarseMap:
+    """The sums at tick 0 (every node last cleaned at tick 0) of the robots' P_v ``p``."""
     height, width = graph.node_index.shape
     node_block = (graph.rc[:, 0] * coarse // height) * coarse + graph.rc[:, 1] * coarse // width
     blocks = coarse * coarse
     return CoarseMap(
         node_block=node_block.astype(np.int64),
-        block_p=np.bincount(node_block, weights=graph.p, minlength=blocks),
+        block_p=np.bincount(node_block, weights=p, minlength=blocks),
         block_count=np.bincount(node_block, minlength=blocks).astype(np.float64),
         block_p_visit=np.zeros(blocks),
         seen_visit=np.zeros(graph.p.shape[0], dtype=np.int64),
@@ -92,12 +95,14 @@ def init_coarse_map(graph: Graph, coarse: int) -> CoarseMap:
 
 @kernel
 def _squash(x: float) -> float:
-    return x / (1.0 + x)
+    """Squash x >= 0 to x / (1 + x), and inf to its limit 1 (inf / inf would be NaN)."""
+    return x / (1.0 + x) if x != math.inf else 1.0
 
 
 @kernel
 def observe(
     graph: Graph,
+    p: np.ndarray,
     world: World,
     fleet: Fleet,
     params: ObsParams,
@@ -105,11 +110,14 @@ def observe(
     rng: np.random.Generator,
     out: np.ndarray,
     one_tick: bool,
+    rebuild: bool,
 ) -> None:
     """Write every robot's observation into ``out`` (n, observation_size) float32.
 
     With ``one_tick`` the caller promises one tick passed since the last call, so only the
-    robots' nodes can have been cleaned; else every node's visit time is compared.
+    robots' nodes can have been cleaned; else every node's visit time is compared. EL reads
+    ``p``, the robots' P_v (``Rates.p``: the map's, or their estimate); ``rebuild`` (for an
+    estimate, which moves) sums the coarse map afresh over every node.
     """
     graph, world, fleet, coarse_map = (
         borrow(graph),
@@ -125,11 +133,18 @@ def observe(
     side = 2 * radius + 1
     cells = side * side
     seen = coarse_map.seen_visit
-    for k in range(n if one_tick else m):  # fold in the nodes cleaned since the last call
-        v = world.agents[k].position if one_tick else k
+    if rebuild:
+        coarse_map.block_p[:] = 0.0
+        coarse_map.block_p_visit[:] = 0.0
+        for v in range(m):
+            block = coarse_map.node_block[v]
+            coarse_map.block_p[block] += p[v]
+            coarse_map.block_p_visit[block] += p[v] * world.t_visit[v]
+    for k in range(0 if rebuild else n if one_tick else m):  # fold in the nodes cleaned since
+        v = world.agents[k].position if one_tick else k  # the last call
         if world.t_visit[v] != seen[v]:
             block = coarse_map.node_block[v]
-            coarse_map.block_p_visit[block] += graph.p[v] * (world.t_visit[v] - seen[v])
+            coarse_map.block_p_visit[block] += p[v] * (world.t_visit[v] - seen[v])
             seen[v] = world.t_visit[v]
     window, coarse = N_SCALARS, N_SCALARS + len(WINDOW_CHANNELS) * cells
     for block in range(coarse_map.block_p.shape[0]):  # the same for every robot
@@ -148,7 +163,7 @@ def observe(
         row[Scalar.AT_BASE] = pos == agent.home
         row[Scalar.HOMING] = planner.mode == Mode.TRAVEL and planner.trip_kind != Trip.PATROL
         ev = estimate_requirement(
-            world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, n_range, rng,
+            world.visited_list[i], agent.n_visited, p, world.t_visit, t, n_range, rng,
             distinct=True, restore=True,
         )  # fmt: skip
         row[Scalar.REQUIREMENT] = _squash(m * ev / d_req)  # 0 without a requirement (d_req = inf)
@@ -172,7 +187,7 @@ def observe(
                 u = graph.node_index[r, c] if inside else -1
                 row[k + cells] = 0.0
                 if u >= 0:
-                    row[k] = _squash(expected_dirt(graph.p[u], t, world.t_visit[u]))
+                    row[k] = _squash(expected_dirt(p[u], t, world.t_visit[u]))
                     row[k + 2 * cells] = 0.0
                 else:
                     row[k] = 0.0

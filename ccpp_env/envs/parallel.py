@@ -16,6 +16,7 @@ from ccpp_env.config import ModelConfig
 from ccpp_env.core.graph import build_graph
 from ccpp_env.envs.config import RENDER_MODES, EnvConfig, split_env_arguments
 from ccpp_env.envs.copies import (
+    FLOAT_MAX,
     N_FLAGS,
     N_STATUS,
     CopyBatch,
@@ -83,6 +84,9 @@ class CCPPEnv(ParallelEnv):
     | next (2r+1)^2 | 1 where the window cell is a wall or off the map |
     | last c^2 | mean EL_t squashed over a c x c grid of blocks of the whole floor |
 
+    EL_t = P_v (t - t_visit^v) everywhere; with ``known_p=False`` P_v is the fleet's estimate
+    (``docs/scenarios.md``), in the observations and in ``state()`` alike.
+
     ``state()`` (``state_space``) is the global state for centralised critics: the squashed
     true dirt L_t(v) and EL_t(v) of every cell (H x W each), then per robot its row, column
     and battery, all in [0, 1].
@@ -101,7 +105,8 @@ class CCPPEnv(ParallelEnv):
     It needs a D_req. With ``team_reward=True`` every robot receives the mean of these over
     the fleet: a robot's own energy and dirt then weigh 1/n, as they do in the fleet's
     objective, and a policy trained on it is not paid for leaving the shared requirement to
-    the others.
+    the others. Rewards and ``cost`` stay finite: one beyond the float range (a subnormal
+    D_req makes D_t / D_req inf) is held at +-1.8e308, the largest float.
 
     ## Starting State
 
@@ -181,7 +186,12 @@ class CCPPEnv(ParallelEnv):
     agents cannot come back once terminated). A robot that joins enters ``agents`` and
     appears in that step's dicts. A failed robot never moves. An action for a robot outside
     ``agents`` is accepted and ignored. Without these options every robot is
-    in ``agents`` until the episode is truncated, as before.
+    in ``agents`` until the episode is truncated, as before. As PettingZoo ends an episode
+    whose ``agents`` is empty, at least one robot must be in it when the episode starts (tick
+    0, or the warm start's tick; one tick later in strategy mode, at the first decisions): a
+    ``join_schedule`` in which every robot joins later is a ``ValueError``. In move mode an
+    episode also ends when the last robot in it fails for good, even if another was still to
+    join; in strategy mode that step plays on to the joining robot's first decision.
 
     ## Version History
 
@@ -258,6 +268,44 @@ class CCPPEnv(ParallelEnv):
         self._copy: EnvCopy | None = None
         self._batch: CopyBatch | None = None
         self._moves = moves
+        self._check_fleet_at_start()
+
+    def _check_fleet_at_start(self) -> None:
+        """Refuse schedules that leave ``agents`` empty when the episode starts.
+
+        PettingZoo ends an episode whose ``agents`` is empty, so at least one robot must be in
+        it at the first observation: tick ``start_tick`` in move mode, ``start_tick + 1`` in
+        strategy mode (``reset`` plays on to the first decisions). A robot is in it then
+        unless it joins later or a scheduled failure stops it for good by then.
+
+        Raises:
+            ValueError: naming ``join_schedule`` (and ``failure_schedule``) if none is.
+        """
+        config = self.config
+        if not config.join_schedule:
+            return
+        start = self.start_tick + (0 if self._moves else 1)
+        joined = {robot: 0 for robot in range(config.n_agents)} | dict(config.join_schedule)
+        present = {robot for robot, tick in joined.items() if tick <= start}
+        failed = {  # for good (a row without repair ticks), once joined, by the start
+            row[0] for row in config.failure_schedule
+            if len(row) == 2 and joined[row[0]] <= row[1] <= start
+        }  # fmt: skip
+        if present - failed:
+            return
+        what = f"join_schedule={config.join_schedule!r}"
+        fix = "leave a robot out of join_schedule"
+        if start > 0:
+            fix += f" or let one join by tick {start}"
+        if failed:
+            what += f" with failure_schedule={config.failure_schedule!r}"
+            fix += ", and keep it from failing for good by then"
+        when = f"tick {start}" if self._moves else f"tick {start}, its first decisions"
+        raise ValueError(
+            f"{what} is not valid for the env: no robot would be in the episode when it "
+            f"starts ({when}), and PettingZoo ends an episode whose agents is empty; at least "
+            f"one robot must be present then: {fix}"
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -313,7 +361,7 @@ class CCPPEnv(ParallelEnv):
             episode=episode,
             rng=self._rng,
             obs_rng=self._rng if self._moves else self._obs_rng,  # move mode: one generator
-            coarse_map=init_coarse_map(self.graph, self.env_config.coarse_size),
+            coarse_map=init_coarse_map(self.graph, self.env_config.coarse_size, episode.rates.p),
             observations=np.zeros((n, self._obs_size), dtype=np.float32),
             masks=np.zeros((n, self.n_actions), dtype=np.int8),
             flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
@@ -529,7 +577,8 @@ class CCPPEnv(ParallelEnv):
         if self.env_config.info_windows:
             common["windows"] = windows
         gains = self.copy.episode.control.gains
-        common["cost"] = float(gains[0, Gain.EXCESS])  # the same for every robot: the fleet's
+        # the same for every robot: the fleet's; finite, as the rewards (``copies.FLOAT_MAX``)
+        common["cost"] = min(float(gains[0, Gain.EXCESS]), FLOAT_MAX)
         common["cost_indicator"] = float(gains[0, Gain.VIOLATED])
         infos = []
         masks = self.copy.masks.copy()  # rows of a fresh array: never overwritten later
@@ -554,7 +603,7 @@ class CCPPEnv(ParallelEnv):
         grid, graph = self.grid_map, self.graph
         cells = np.zeros((2, grid.height, grid.width), dtype=np.float32)
         amount = self.episode.dirt.amount.astype(np.float64)
-        el = graph.p * (int(self.world.clock[0]) - self.world.t_visit)
+        el = self.episode.rates.p * (int(self.world.clock[0]) - self.world.t_visit)
         cells[0][graph.rc[:, 0], graph.rc[:, 1]] = amount / (1 + amount)
         cells[1][graph.rc[:, 0], graph.rc[:, 1]] = el / (1 + el)
         agents = self.world.agents

@@ -71,10 +71,26 @@ def format_data_file(
     return "\n".join([*lines, SEPARATOR, *rows]) + "\n"
 
 
+#: The largest ``half_size`` of a layout: a grid of 2001 x 2001 nodes, 400 times the paper's
+#: 101 x 101 (a larger one would take gigabytes to build, and more to simulate).
+MAX_HALF_SIZE = 1000
+
+
 def _int(param: str, value: object, low: int, what: str = "") -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise ValueError(f"{param} must be an int >= {low}{what}, got {value!r}")
     return int(value)
+
+
+def _half_size(value: object) -> int:
+    half = _int("half_size", value, 1)
+    if half > MAX_HALF_SIZE:
+        side = 2 * MAX_HALF_SIZE + 1
+        raise ValueError(
+            f"half_size={half} is not valid; it must be an int in [1, {MAX_HALF_SIZE}] (a grid "
+            f"of at most {side} x {side} nodes)"
+        )
+    return half
 
 
 def _odd(param: str, value: object) -> int:
@@ -148,12 +164,12 @@ def uniform_layout(share: float = 0.43, seed: int = 2019, half_size: int = 50) -
     Args:
         share: Share of the nodes with P=5e-6, in [0, 1].
         seed: Non-negative seed of the draw.
-        half_size: The grid is (2 * half_size + 1) square.
+        half_size: The grid is (2 * half_size + 1) square, 1 <= half_size <= MAX_HALF_SIZE.
 
     Returns:
         The data-file text.
     """
-    half = _int("half_size", half_size, 1)
+    half = _half_size(half_size)
     if isinstance(share, bool) or not isinstance(share, Real) or not 0.0 <= share <= 1.0:
         raise ValueError(f"share must be a float in [0, 1], got {share!r}")
     rng = np.random.default_rng(_int("seed", seed, 0))
@@ -176,12 +192,12 @@ def wall_layout(
     Args:
         red_band: Inclusive (low, high) range of r with P=1e-3.
         gray_band: Inclusive (low, high) range of r with P=1e-4.
-        half_size: The grid is (2 * half_size + 1) square.
+        half_size: The grid is (2 * half_size + 1) square, 1 <= half_size <= MAX_HALF_SIZE.
 
     Returns:
         The data-file text.
     """
-    half = _int("half_size", half_size, 1)
+    half = _half_size(half_size)
     red, gray = _band("red_band", red_band, half), _band("gray_band", gray_band, half)
     grid, xy = _grid(half, ".")
     r = np.maximum(np.abs(xy[0]), np.abs(xy[1]))
@@ -207,12 +223,12 @@ def wall_and_blocks_layout(
         block_offset: Blocks are centred at (+-block_offset, +-block_offset).
         block_size: Side of each red square (odd).
         ring_width: Width of the gray ring around each red square (>= 0).
-        half_size: The grid is (2 * half_size + 1) square.
+        half_size: The grid is (2 * half_size + 1) square, 1 <= half_size <= MAX_HALF_SIZE.
 
     Returns:
         The data-file text.
     """
-    half = _int("half_size", half_size, 1)
+    half = _half_size(half_size)
     red, gray = _band("red_band", red_band, half), _band("gray_band", gray_band, half)
     core, ring = _odd("block_size", block_size), _int("ring_width", ring_width, 0)
     params = f"block_size={core}, ring_width={ring}"
@@ -235,12 +251,12 @@ def blocks_layout(
         block_offset: Blocks are centred at (+-block_offset, +-block_offset).
         core_size: Side of each red core (odd, <= block_size).
         block_size: Side of each gray block including its core (odd).
-        half_size: The grid is (2 * half_size + 1) square.
+        half_size: The grid is (2 * half_size + 1) square, 1 <= half_size <= MAX_HALF_SIZE.
 
     Returns:
         The data-file text.
     """
-    half = _int("half_size", half_size, 1)
+    half = _half_size(half_size)
     core, outer = _odd("core_size", core_size), _odd("block_size", block_size)
     if core > outer:
         raise ValueError(f"core_size={core} must be <= block_size={outer}")
@@ -320,8 +336,13 @@ def get_map(name: str, bases: str = "centre", **layout_options: Any) -> GridMap:
 
     Returns:
         The map.
+
+    Raises:
+        ValueError: for an unknown name or ``bases``, a bad layout option, or bases off the
+            map (``blocks`` needs ``half_size >= 25``).
+        TypeError: for an unknown layout option.
     """
-    if bases not in BASE_PLACES:
+    if not isinstance(bases, str) or bases not in BASE_PLACES:  # a list is not hashable
         raise ValueError(
             f"bases={bases!r} is not valid; use one of {', '.join(map(repr, BASE_PLACES))}"
         )
@@ -349,8 +370,15 @@ def _with_bases(grid: GridMap, where: str) -> GridMap:
     rows[r0][c0] = fill
     p_grid[r0, c0] = p_grid[donor] if donor is not None else 0.0
     base_p = grid.base_p
-    for r, c in cells:
-        if not (0 <= r < grid.height and 0 <= c < grid.width) or rows[r][c] == "#":
+    for (x, y), (r, c) in zip(BASE_PLACES[where], cells, strict=True):
+        if not (0 <= r < grid.height and 0 <= c < grid.width):
+            far = max(abs(x), abs(y))
+            raise ValueError(
+                f"bases={where!r} is not valid with half_size={half}: its base at (x, y) = "
+                f"({x}, {y}) is off the map, whose x and y lie in [-{half}, {half}]; "
+                f"bases={where!r} needs half_size >= {far}"
+            )
+        if rows[r][c] == "#":
             raise ValueError(f"bases={where!r}: cell (row {r + 1}, column {c + 1}) is a wall")
         rows[r][c] = BASE
         p_grid[r, c] = base_p

@@ -5,8 +5,8 @@ or ``FAILED`` (stopped, for good or until ``resume_at``). An inactive robot stan
 is: it neither moves, nor charges, nor cleans, nor spends energy, and no planner plans it.
 At the start of every tick, before anyone plans, scheduled joins, repairs and failures take
 effect (a scheduled failure also hits a robot already under repair: its own repair time, or
-for good, replaces the running one), then each active robot fails with probability
-``failure_rate``.
+for good, replaces the running one; a robot failed for good stays so), then each active
+robot fails with probability ``failure_rate``.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ class Events(NamedTuple):
         fail_repair: (k,) int64 ticks until it works again (0: for good).
         rate: per robot and tick, the probability that an active robot fails.
         repair: ticks until a robot failed at random works again (0: for good).
-        any: whether anything ever happens (else the tick loop skips this).
+        any: whether anything ever happens, a join included (else the tick loop skips this).
     """
 
     fail_robot: np.ndarray
@@ -99,8 +99,9 @@ def update_presence(
             resume_robot(world, fleet, i, agent.status == Presence.ABSENT)
     for k in range(events.fail_robot.shape[0]):
         i = events.fail_robot[k]
-        if events.fail_tick[k] == t and agents[i].status != Presence.ABSENT:
-            fail_robot(world, i, t, events.fail_repair[k])  # also one already down
+        gone = agents[i].status == Presence.FAILED and agents[i].resume_at == FOREVER
+        if events.fail_tick[k] == t and agents[i].status != Presence.ABSENT and not gone:
+            fail_robot(world, i, t, events.fail_repair[k])  # also one under repair
     if events.rate > 0.0:
         for i in range(agents.shape[0]):
             if agents[i].status == Presence.ACTIVE and rng.random() < events.rate:
@@ -108,14 +109,18 @@ def update_presence(
 
 
 def build_events(
-    n_agents: int,
     failure_schedule: tuple[tuple[int, ...], ...],
     failure_rate: float,
     repair_time: int | None,
+    join_schedule: tuple[tuple[int, int], ...] = (),
 ) -> Events:
-    """The ``Events`` of a config's failure options (validated by ``ModelConfig``)."""
+    """The ``Events`` of a config's failure and join options (validated by ``ModelConfig``).
+
+    The joins themselves are the absent robots' ``resume_at`` (``new_episode``); they count
+    in ``any``, so that ``update_presence`` runs to let them in.
+    """
     rows = np.array([(*row, 0)[:3] for row in failure_schedule], dtype=np.int64).reshape(-1, 3)
     repair = 0 if repair_time is None else int(repair_time)
-    happens = bool(len(rows)) or failure_rate > 0.0
+    happens = bool(len(rows)) or failure_rate > 0.0 or bool(join_schedule)
     return Events(rows[:, 0].copy(), rows[:, 1].copy(), rows[:, 2].copy(), float(failure_rate),
                   repair, happens)  # fmt: skip

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 from collections import defaultdict
@@ -12,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.bounds import scored_bound
+from ccpp_env.bounds import EnergyBound, protocol_bound, scored_bound
 from ccpp_env.config import ModelConfig
 from ccpp_env.extras import require
+from ccpp_env.maps import resolve_map
 from ccpp_env.sweep.store import ResultStore
 from ccpp_env.trial import default_warmup, last_fifth, mean_se, measured_windows
 
@@ -47,30 +49,33 @@ def measures(row: dict[str, Any], warmup: int) -> dict[str, float]:
 def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """Means and standard errors over seeds of D, the met share, C and the saving.
 
-    ``c_min`` is the protocol's energy bound of the map (``ccpp_env.bounds.protocol_bound``)
-    and ``bound_fraction`` the share of its possible saving the mean saving reaches (NaN
+    ``c_min`` is the protocol's energy bound of the map (``ccpp_env.bounds.protocol_bound``,
+    of the map the trials played: a paper map by name and layout options, a task's by its
+    text) and ``bound_fraction`` the share of its possible saving the mean saving reaches (NaN
     where the mean D exceeds D_req: the bound holds only within it).
 
-    One row per map, strategy, regime, Return reading, number of agents and trial length;
-    every mean is over the windows after the package's burn-in (``default_warmup(ticks)``),
-    and ``D_tail`` / ``C_tail`` are over the last fifth of the trial. ``both`` docks after a
-    Return whatever the stored ``return_mode``, so its rows say ``dock``.
+    One row per map (trials stored under one name on different maps stay apart), strategy,
+    regime, Return reading, number of agents and trial length; every mean is over the
+    windows after the package's burn-in (``default_warmup(ticks, window)``), and ``D_tail`` /
+    ``C_tail`` are over the last fifth of the trial. ``both`` docks after a Return whatever
+    the stored ``return_mode``, so its rows say ``dock``.
     """
     groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         mode = "dock" if row["regime"] == "both" else row["return_mode"]
         key = (row["map"], row["strategy"], row["regime"], mode, row["n_agents"],
-               row["ticks"], _options(row))  # fmt: skip
+               row["ticks"], _options(row), _map_definition(row))  # fmt: skip
         groups[key].append(row)
     table = []
-    for (m, strategy, regime, mode, agents, ticks, options), members in sorted(groups.items()):
-        warmup = default_warmup(ticks)
+    for key, members in sorted(groups.items()):
+        m, strategy, regime, mode, agents, ticks, options, definition = key
+        warmup = default_warmup(ticks, members[0]["window"])  # the window the trials used
         values = [measures(r, warmup) for r in members]
         d_mean, d_se = mean_se([v["D"] for v in values])
         met, met_se = mean_se([v["met"] for v in values])
         c_mean, c_se = mean_se([v["C"] for v in values])
         saving, saving_se = mean_se([v["saving"] for v in values])
-        bound = scored_bound(m, members[0]["d_req"], agents)
+        bound = _bound(definition, members[0]["d_req"], agents)
         reached = bound.reached_within(saving, saving_se, d_mean) if bound else None
         fraction, fraction_se = reached or (math.nan, math.nan)
         table.append(
@@ -87,6 +92,33 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
             )
         )  # fmt: skip
     return table
+
+
+#: The fields of a stored trial's config that say which map it played (``TrialSpec``).
+MAP_FIELDS = ("map_name", "map_str", "map_options", "legend")
+
+
+def _map_definition(row: dict[str, Any]) -> str:
+    """The trial's map as canonical JSON: its name, and its text, layout options and legend.
+
+    A paper map is its name (and its layout options, if any); a task's map, stored under the
+    task's label, is the text of ``map_str``.
+    """
+    spec = json.loads(row["config"])
+    return json.dumps({k: spec[k] for k in MAP_FIELDS if k in spec}, sort_keys=True)
+
+
+@functools.cache
+def _bound(definition: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
+    """``protocol_bound`` of the map of ``_map_definition`` under ``d_req`` (None without)."""
+    if not d_req:
+        return None
+    spec = json.loads(definition)
+    if "map_str" not in spec and "map_options" not in spec:
+        return scored_bound(spec["map_name"], d_req, n_agents)  # a paper map: cached by name
+    grid = resolve_map(None if "map_str" in spec else spec["map_name"], spec.get("map_str"),
+                       spec.get("map_options"), spec.get("legend"))  # fmt: skip
+    return protocol_bound(grid, d_req, n_agents)
 
 
 def _options(row: dict[str, Any]) -> str:
