@@ -33,6 +33,7 @@ SCENARIOS: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
     "4 bases, blocks": ({"bases": "blocks"}, {}),
     "failures (1e-5, repair 5000)": ({}, {"failure_rate": 1e-5, "repair_time": 5000}),
     "5 fail at 200,000": ({}, {"failure_schedule": tuple((i, 200_000) for i in range(5))}),
+    "unknown P_v": ({}, {"known_p": False}),
 }
 
 
@@ -42,6 +43,8 @@ class Args:
 
     maps: str = "b,d"
     """Comma-separated paper maps."""
+    scenarios: str = "all"
+    """Comma-separated scenario names (``all``: every one)."""
     ticks: int = 500_000
     """Ticks per trial."""
     warmup: int = 50_000
@@ -67,15 +70,20 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run every map x scenario x regime x seed and print the table."""
     args = parse_args(Args, argv, description=__doc__ or "")
     seeds = parse_seeds(args.seeds)
+    names = list(SCENARIOS) if args.scenarios == "all" else args.scenarios.split(",")
+    unknown = sorted(set(names) - set(SCENARIOS))
+    if unknown:
+        known = ", ".join(SCENARIOS)
+        raise SystemExit(f"--scenarios: unknown {', '.join(unknown)}; known: {known}")
     jobs = [(m, s, r, args.ticks, args.warmup, seed) for m in args.maps.split(",")
-            for s in SCENARIOS for r in ("usual", "both") for seed in seeds]  # fmt: skip
+            for s in names for r in ("usual", "both") for seed in seeds]  # fmt: skip
     results: dict[tuple[str, str, str, int, int, int], tuple[float, ...]] = {}
     run_tasks(play, jobs, results.__setitem__, workers=args.workers)
     print(f"AMTDS/ESC, {args.ticks} ticks, means after {args.warmup} ticks, seeds {args.seeds}\n")
     print("| map | scenario | regime | D/D_req | met share | C | saving |")
     print("|---|---|---|---|---|---|---|")
     for m in args.maps.split(","):
-        for s in SCENARIOS:
+        for s in names:
             for r in ("usual", "both"):
                 rows = [results[(m, s, r, args.ticks, args.warmup, seed)] for seed in seeds]
                 (d, d_se), (met, _), (c, c_se), (saving, saving_se) = (

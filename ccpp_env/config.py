@@ -205,6 +205,15 @@ class ModelConfig:
     """``home``: a robot charges, waits and returns only at its home base; ``nearest``: at the
     base nearest to it (its home follows it: the battery check and trips home use the base
     nearest to the target, a Return the base nearest to the robot)."""
+    known_p: bool = True
+    """Whether the robots know every P_v (the paper). False: they estimate it from the dirt
+    they vacuum, pooled over the fleet: P^_v = (F_v + kappa P_bar) / (t_visit^v + kappa),
+    with F_v the dirt found on v, P_bar the fleet's mean rate and kappa ``rate_prior_ticks``
+    (``ccpp_env.planning.rates``, ``docs/scenarios.md``); EL, GPG, PGS, BNPS, the energy
+    saving and the env's observations read the estimate."""
+    rate_prior_ticks: float = 1000.0
+    """``known_p=False``: kappa, how many ticks of watching a node the prior (the fleet's
+    mean rate) weighs as; 0 gives each node its own rate F_v / t_visit^v."""
 
     def __post_init__(self) -> None:
         normalize_numbers(self)  # np.float32(2700) is 2700.0, np.int64(3) is 3
@@ -240,7 +249,9 @@ class ModelConfig:
         check_int("max_rest", self.max_rest, 0, none_ok=True, maximum=MAX_INTEGER)
         if self.t_s >= self.t_l:
             raise ValueError(f"t_s={self.t_s} must be smaller than t_l={self.t_l} (eq. 10)")
-        for name in ("rs_include_self", "update_on_forced", "bnps_learn_zero", "wait_at_start"):
+        check_number("rate_prior_ticks", self.rate_prior_ticks, minimum=0, maximum=MAX_INTEGER)
+        bools = ("rs_include_self", "update_on_forced", "bnps_learn_zero", "wait_at_start")
+        for name in (*bools, "known_p"):
             check_bool(name, getattr(self, name))
 
     @property
@@ -380,6 +391,7 @@ class ModelConfig:
     def plan_params(self, d_req: float | None) -> PlanParams:
         """The planners' scalar parameters, with ``d_req`` the requirement in force."""
         min_visited = self.n_range if self.min_visited is None else self.min_visited
+        b_max, b_cons, _ = self.robot_batteries()[0]  # the fleet's (tours needs one battery type)
         return PlanParams(
             controller=int(STRATEGIES[self.strategy]),
             n_g=self.n_g,
@@ -411,8 +423,8 @@ class ModelConfig:
             k_return=float(self.k_return),
             t_wait=self.t_wait,
             max_rest=-1 if self.max_rest is None else self.max_rest,
-            b_max=self.robot_batteries()[0][0],  # the fleet's (tours needs one battery type)
-            b_cons=self.robot_batteries()[0][1],
+            b_max=b_max,
+            b_cons=b_cons,
             el_lag=EL_TIMES[self.el_time],
             sequential=False,
             release=self.regime == "release",
@@ -421,4 +433,7 @@ class ModelConfig:
             * (float(d_req) if d_req is not None else math.inf),
             release_gap=self.release_gap,
             charge_nearest=self.charge_at == "nearest",
+            known_p=self.known_p,
+            rate_prior_ticks=float(self.rate_prior_ticks),
+            pgs_sqrt=self.pgs_weight == "sqrt_p",
         )

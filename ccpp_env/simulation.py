@@ -27,6 +27,7 @@ from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
 from ccpp_env.planning.neighbourhood import build_class_rows
 from ccpp_env.planning.presence import Presence, build_events, update_presence
+from ccpp_env.planning.rates import Rates, estimated_rates, known_rates, learn_rates
 from ccpp_env.planning.tours import init_crews, no_routes, plan_tours
 
 
@@ -69,6 +70,11 @@ def build_static(
                 "strategy='tours' is not valid with robots of different batteries (b_max, "
                 "b_cons, k_charge given per robot): its slots assume one battery type"
             )
+        if not config.known_p:
+            raise ValueError(
+                "strategy='tours' is not valid with known_p=False: it plans its walks from "
+                "the map's P_v before the run"
+            )
         if d_req is None:
             raise ValueError("strategy='tours' needs a requirement: pass d_req=...")
         battery_params = config.robot_batteries()[0]
@@ -81,9 +87,10 @@ def build_static(
                 stacklevel=2,
             )
         routes = plan.routes
-    events = build_events(config.n_agents, config.failure_schedule, config.failure_rate,
-                          config.repair_time)  # fmt: skip
-    return Static(graph, build_class_rows(graph), params, routes, events)
+    events = build_events(config.failure_schedule, config.failure_rate, config.repair_time,
+                          config.join_schedule)  # fmt: skip
+    rows = build_class_rows(graph, graph.p if config.known_p else None)
+    return Static(graph, rows, params, routes, events)
 
 
 #: The most robot-node pairs an episode holds (each robot's visited nodes: 5 bytes a pair).
@@ -110,10 +117,12 @@ def check_sizes(graph: Graph, config: ModelConfig) -> None:
     stuck = np.flatnonzero(b_cons > b_max)
     if stuck.size:
         i = int(stuck[0])
+        batteries = config.robot_batteries()
+        robot_b_max, robot_b_cons, _ = batteries[i]
+        of_robot = f" for robot {i}" if len({b[:2] for b in batteries}) > 1 else ""
         raise ValueError(
-            f"b_cons={_robot_value(config.b_cons, i)} is not valid with "
-            f"b_max={_robot_value(config.b_max, i)}{_of_robot(config, i)}: a single move would "
-            "cost more than a full battery, so the robot could never leave the base"
+            f"b_cons={robot_b_cons} is not valid with b_max={robot_b_max}{of_robot}: a single "
+            "move would cost more than a full battery, so the robot could never leave the base"
         )
     reach = float((b_max / (2 * b_cons)).max())  # out and back on one charge, the best robot
     to_base = distances_from(graph, graph.base)
@@ -160,15 +169,6 @@ def robot_batteries(config: ModelConfig) -> Battery:
     ))  # fmt: skip
 
 
-def _robot_value(value: object, i: int) -> object:
-    return value[i] if isinstance(value, tuple) else value
-
-
-def _of_robot(config: ModelConfig, i: int) -> str:
-    per_robot = any(isinstance(v, tuple) for v in (config.b_max, config.b_cons))
-    return f" for robot {i}" if per_robot else ""
-
-
 def initial_batteries(config: ModelConfig) -> np.ndarray:
     """b^i(0): all full, or staggered as B_max^i (n - i) / n [recon]."""
     n, b_max = config.n_agents, np.asarray(robot_batteries(config).b_max)
@@ -202,13 +202,28 @@ def new_episode(
     return Episode(
         world=world,
         dirt=init_dirt(graph.p, rng),
-        order=init_visit_order(np.sqrt(graph.p) if config.pgs_weight == "sqrt_p" else graph.p),
+        order=init_visit_order(_pgs_weights(graph.p, config)),
         fleet=init_fleet(n, homes, static.params, config.q_init),
         metrics=init_metrics(config.window, capacity),
         control=init_control(n),
         checks=init_check_log(check_capacity),
         crews=init_crews(static.routes.slot_walk.shape[0], n),
+        rates=_planner_rates(graph, config),
     )
+
+
+def _planner_rates(graph: Graph, config: ModelConfig) -> Rates:
+    """The P_v the planners read: the map's (``known_p``), or an estimate at tick 0."""
+    if config.known_p:
+        return known_rates(graph.p)
+    return estimated_rates(graph.p.shape[0])
+
+
+def _pgs_weights(p: np.ndarray, config: ModelConfig) -> np.ndarray:
+    """What PGS's visit order ranks by: P_v or sqrt(P_v); one class when P is unknown."""
+    if not config.known_p:  # PGS scans the estimate instead (``target_pgs_scan``)
+        return np.ones_like(p)
+    return np.sqrt(p) if config.pgs_weight == "sqrt_p" else p
 
 
 def warm_start(
@@ -257,7 +272,7 @@ def advance(
     """
     static, episode, rng = borrow(static), borrow(episode), borrow(rng)
     graph, rows, params, _, events = static
-    world, dirt, order, fleet, metrics, control, _, _ = episode
+    world, dirt, order, fleet, metrics, control, _, _, rates = episode
     played = 0
     while True:
         t = world.clock[0] + 1
@@ -274,6 +289,8 @@ def advance(
             return played, waiting
         energy = step_world(world, dirt, order, control.kinds, control.nodes, t)
         record_tick(fleet, world, params)
+        if not params.known_p:
+            learn_rates(rates, world, t, params.rate_prior_ticks)
         accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
         excess = max(0.0, dirt.counters[REMAINING] / params.d_req - 1.0)  # 0 for d_req = inf
         violated = 1.0 if excess > 0.0 else 0.0

@@ -314,9 +314,41 @@ del _map, _what
 # check comes every 20 moving ticks; the estimate samples 20 of the 79 nodes (n_range);
 # episodes of 1,000 ticks. The default move recipe halves its episode's penalty within a
 # minute (docs/tasks.md).
+_TINY_OPTIONS = {"b_max": 300.0, "n_range": 20, "t_check": 20}
 register_task(Task("tiny", 0, "a 9 x 15 walled room of 79 nodes, two hot corners: for tests, "
                    "tutorials and a learner in a minute", map_str=TINY_MAP, n_agents=4,
-                   model_options={"b_max": 300.0, "n_range": 20, "t_check": 20},
+                   model_options=_TINY_OPTIONS, env_options={"max_cycles": 1000}))  # fmt: skip
+
+# The scenarios beyond the paper (docs/scenarios.md), on map (d), where they differ most.
+#: Every other robot is light: half the battery and half the cost per move (the same range).
+HALF_BATTERIES = {"b_max": (2700.0, 1350.0) * 10, "b_cons": (3.0, 1.5) * 10,
+                  "k_charge": (1.0, 2.0) * 10}  # fmt: skip
+_SCENARIOS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
+    "mixed": ("every other robot has half the battery and half the cost per move", {},
+              HALF_BATTERIES),
+    "corners": ("four bases at the corners, robots at them round robin", {"bases": "corners"},
+                {}),
+    "blocks": ("four bases at the block centres, robots at them round robin",
+               {"bases": "blocks"}, {}),
+    "failures": ("robots fail at random (1e-5 a tick) and are repaired after 5,000 ticks", {},
+                 {"failure_rate": 1e-5, "repair_time": 5000}),
+    "unknown-p": ("the robots do not know P_v: they estimate it from the dirt they vacuum", {},
+                  {"known_p": False}),
+}  # fmt: skip
+for _name, (_what, _layout, _options) in _SCENARIOS.items():
+    register_task(Task(f"paper-d-{_name}", 0, f"map (d): {_what}", map_name="d",
+                       map_options=_layout, model_options=_options))  # fmt: skip
+del _name, _what, _layout, _options
+# The small room with a fleet that shrinks and grows within every episode: robot 0 fails for
+# good at tick 100, robot 1 is down from 150 to 350, robot 4 joins at 300.
+register_task(Task("tiny-fleet", 0, "the tiny room; a robot fails, one is repaired, one joins: "
+                   "an agents list that shrinks and grows", map_str=TINY_MAP, n_agents=5,
+                   model_options={**_TINY_OPTIONS, "failure_schedule": ((0, 100), (1, 150, 200)),
+                                  "join_schedule": ((4, 300),)},
+                   env_options={"max_cycles": 1000}))  # fmt: skip
+register_task(Task("tiny-unknown-p", 0, "the tiny room; the robots estimate P_v from the dirt "
+                   "they vacuum", map_str=TINY_MAP, n_agents=4,
+                   model_options={**_TINY_OPTIONS, "known_p": False},
                    env_options={"max_cycles": 1000}))  # fmt: skip
 
 __all__ = ["Task", "get_task", "register_task", "run_task", "task_names", "versions"]

@@ -40,6 +40,7 @@ from ccpp_env.planning.strategies import (
     expected_dirt,
     target_bnps,
     target_pgs,
+    target_pgs_scan,
     target_random,
     target_repulsive,
 )
@@ -418,6 +419,9 @@ def test_target_pgs_boundary_ties_have_the_right_frequencies(visits, n_g, pos, e
     rng = np.random.default_rng(9)
     draws = [target_pgs(order, t_visit, 10, pos, n_g, rng) for _ in range(6000)]
     assert_frequencies(draws, {v: expected.get(v, 0.0) for v in range(8)})
+    # the scan PGS uses when P is an estimate (no classes) follows the same rule
+    draws = [target_pgs_scan(g.p, t_visit, 10, pos, n_g, False, rng) for _ in range(6000)]
+    assert_frequencies(draws, {v: expected.get(v, 0.0) for v in range(8)})
 
 
 def test_target_pgs_merges_equal_el_across_classes_into_one_tie():
@@ -432,6 +436,11 @@ def test_target_pgs_merges_equal_el_across_classes_into_one_tie():
     rng = np.random.default_rng(10)
     draws = [target_pgs(order, t_visit, 10, 0, 2, rng) for _ in range(6000)]
     assert_frequencies(draws, {v: expected.get(v, 0.0) for v in range(8)})
+    draws = [target_pgs_scan(g.p, t_visit, 10, 0, 2, False, rng) for _ in range(6000)]
+    assert_frequencies(draws, {v: expected.get(v, 0.0) for v in range(8)})
+    sqrt_expected = pgs_probabilities(np.sqrt(g.p) * (10 - t_visit), 0, 2)  # pgs_weight sqrt_p
+    draws = [target_pgs_scan(g.p, t_visit, 10, 0, 2, True, rng) for _ in range(6000)]
+    assert_frequencies(draws, {v: sqrt_expected.get(v, 0.0) for v in range(8)})
 
 
 @pytest.mark.parametrize(
@@ -458,17 +467,17 @@ def bnps_state():
     t_visit[[1, 2]] = 0  # EL 0.1: own node, and node 2 (out of the neighbourhood)
     t_visit[10] = 10  # (2,2), d = 3: EL 0.09
     t_visit[9] = 50  # (2,1), d = 2: EL 0.05
-    return g, build_class_rows(g), visit_order_from(g.p, t_visit), t_visit
+    return g, build_class_rows(g, g.p), visit_order_from(g.p, t_visit), t_visit
 
 
 def test_dirtiest_neighbour_within_true_distance():
     g, rows, _, t_visit = bnps_state()
     rng = np.random.default_rng(11)
-    assert dirtiest_neighbour(g, rows, t_visit, 100, 1, 3, rng) == (10, P_RED * 90)
-    assert dirtiest_neighbour(g, rows, t_visit, 100, 1, 2, rng) == (9, P_RED * 50)
-    assert dirtiest_neighbour(g, rows, t_visit, 100, 1, 0, rng) == (-1, -1.0)
+    assert dirtiest_neighbour(g, g.p, rows, t_visit, 100, 1, 3, rng) == (10, P_RED * 90)
+    assert dirtiest_neighbour(g, g.p, rows, t_visit, 100, 1, 2, rng) == (9, P_RED * 50)
+    assert dirtiest_neighbour(g, g.p, rows, t_visit, 100, 1, 0, rng) == (-1, -1.0)
     t_visit[4] = 10  # (1,0), d = 2: ties with node 10, each is chosen
-    draws = [dirtiest_neighbour(g, rows, t_visit, 100, 1, 3, rng)[0] for _ in range(2000)]
+    draws = [dirtiest_neighbour(g, g.p, rows, t_visit, 100, 1, 3, rng)[0] for _ in range(2000)]
     assert_frequencies(draws, {4: 0.5, 10: 0.5})
 
 
@@ -477,7 +486,7 @@ def test_bnps_theta_rules():
     rng, alpha = np.random.default_rng(12), 0.1
 
     def bnps(theta, t=100, tv=t_visit, od=order):
-        return target_bnps(g, rows, od, tv, t, 1, theta, 1, alpha, 3, rng)
+        return target_bnps(g, g.p, rows, od, tv, t, 1, theta, 1, alpha, 3, rng)
 
     v, theta = bnps(np.nan)  # unset: PGS (N_g = 1: node 2, EL 0.1) and theta = EL
     assert (v, theta) == (2, P_RED * 100)
@@ -496,17 +505,17 @@ def test_gpg_steps_to_dirtiest_shortest_path_neighbour_shortest_ignores_el():
     rng, t_visit = np.random.default_rng(13), np.full(13, 90, dtype=np.int64)
     # (0,0) -> (2,4), d = 6: E (0,1)=1 and S (1,0)=4 both on shortest paths.
     t_visit[1], t_visit[4] = 0, 50
-    assert {next_step(g, t_visit, 100, 0, 12, PathRule.GPG, rng) for _ in range(50)} == {1}
+    assert {next_step(g, g.p, t_visit, 100, 0, 12, PathRule.GPG, rng) for _ in range(50)} == {1}
     t_visit[1] = 50  # equal EL: random between the two
-    assert_frequencies([next_step(g, t_visit, 100, 0, 12, PathRule.GPG, rng) for _ in range(2000)],
-                       {1: 0.5, 4: 0.5})  # fmt: skip
+    draws = [next_step(g, g.p, t_visit, 100, 0, 12, PathRule.GPG, rng) for _ in range(2000)]
+    assert_frequencies(draws, {1: 0.5, 4: 0.5})
     # (1,1) -> (0,3): only S (2,1)=9 is on a shortest path, however dirty N and W are.
     t_visit[[1, 4]], t_visit[9] = 0, 99
-    assert {next_step(g, t_visit, 100, 5, 2, PathRule.GPG, rng) for _ in range(50)} == {9}
-    assert next_step(g, t_visit, 100, 7, 7, PathRule.GPG, rng) == 7
+    assert {next_step(g, g.p, t_visit, 100, 5, 2, PathRule.GPG, rng) for _ in range(50)} == {9}
+    assert next_step(g, g.p, t_visit, 100, 7, 7, PathRule.GPG, rng) == 7
     # SHORTEST ignores EL: node 1 much dirtier than node 4, still each half the time
     t_visit[:], t_visit[1] = 99, 0
-    draws = [next_step(g, t_visit, 100, 0, 12, PathRule.SHORTEST, rng) for _ in range(2000)]
+    draws = [next_step(g, g.p, t_visit, 100, 0, 12, PathRule.SHORTEST, rng) for _ in range(2000)]
     assert_frequencies(draws, {1: 0.5, 4: 0.5})
 
 
@@ -517,15 +526,15 @@ def test_eq11_planned_path_dirt_is_mean_future_el():
     # GPG: t11 E node 1 (9p > S node 4 6p); t12 E node 2 (12p > S node 5 4p);
     # t13 tie node 6 = node 3 = 10p, S first in N,S,W,E order: node 6; t14 node 7 (7p).
     expected = (P_RED * 9 + P_RED * 12 + P_RED * 10 + P_RED * 7) / 4
-    assert planned_path_dirt(g, t_visit, 10, 0, 7, PathRule.GPG) == pytest.approx(
+    assert planned_path_dirt(g, g.p, t_visit, 10, 0, 7, PathRule.GPG) == pytest.approx(
         expected, rel=1e-12
     )
     # SHORTEST: first shortest neighbour each step: nodes 4 5 6 7 -> 6p, 4p, 10p, 7p.
     expected = (P_RED * 6 + P_RED * 4 + P_RED * 10 + P_RED * 7) / 4
-    assert planned_path_dirt(g, t_visit, 10, 0, 7, PathRule.SHORTEST) == pytest.approx(
+    assert planned_path_dirt(g, g.p, t_visit, 10, 0, 7, PathRule.SHORTEST) == pytest.approx(
         expected, rel=1e-12
     )
-    assert planned_path_dirt(g, t_visit, 10, 3, 3, PathRule.GPG) == 0.0
+    assert planned_path_dirt(g, g.p, t_visit, 10, 3, 3, PathRule.GPG) == 0.0
 
 
 def test_can_reach_boundary():

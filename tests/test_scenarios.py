@@ -241,6 +241,106 @@ def test_a_failed_robot_never_moves_and_a_joining_robot_starts_at_home(walled_ma
     assert arrived == vacuumed + remaining
 
 
+def test_a_join_schedule_alone_lets_its_robots_join(walled_map):
+    # was never: without a failure Events.any was False, so update_presence never ran
+    from ccpp_env.planning.presence import Presence
+
+    config = ModelConfig(n_agents=2, join_schedule=((1, 50),), **SMALL)
+    sim = Simulation(walled_map, config, seed=0, capacity=100)
+    assert sim.static.events.any
+    agents = sim.episode.world.agents
+    sim.run(49)
+    assert agents["status"].tolist() == [Presence.ACTIVE, Presence.ABSENT]
+    sim.run(1)
+    assert agents["status"].tolist() == [Presence.ACTIVE, Presence.ACTIVE]
+    assert agents[1]["resume_at"] == 0
+    env = ccpp_env.parallel_env(map_name=walled_map, n_agents=2, join_schedule=((1, 50),))
+    env.reset(seed=0)
+    while len(env.agents) == 1:
+        env.step({})
+    assert env.tick == 50 and env.agents == ["robot_0", "robot_1"]
+
+
+def test_a_robot_failed_for_good_stays_failed_and_out_of_agents(walled_map):
+    # was back at tick 25: a later scheduled failure with a repair replaced its FOREVER, and
+    # the env put the terminated robot_0 back into agents, against PettingZoo's rules
+    from pettingzoo.test import parallel_api_test
+
+    from ccpp_env.planning.presence import FOREVER, Presence
+
+    schedule = ((0, 10), (0, 20, 5))
+    sim = Simulation(walled_map, ModelConfig(n_agents=2, failure_schedule=schedule, **SMALL),
+                     seed=0, capacity=100)  # fmt: skip
+    sim.run(40)
+    agents = sim.episode.world.agents
+    assert (agents[0]["status"], agents[0]["resume_at"]) == (Presence.FAILED, FOREVER)
+    options = dict(map_name=walled_map, n_agents=2, max_cycles=40, failure_schedule=schedule)
+    parallel_api_test(ccpp_env.parallel_env(**options), num_cycles=40)
+    env = ccpp_env.parallel_env(**options)
+    env.reset(seed=0)
+    seen = []
+    while env.agents:
+        env.step({})
+        seen.append((env.tick, env.agents))
+    assert seen[8:10] == [(9, ["robot_0", "robot_1"]), (10, ["robot_1"])]
+    assert all(agents == ["robot_1"] for tick, agents in seen[9:-1])
+
+
+LATE = ((0, 50), (1, 80))  # every robot of two joins after tick 0
+NO_ROBOT = ("is not valid for the env: no robot would be in the episode when it starts "
+            "({when}), and PettingZoo ends an episode whose agents is empty; at least one "
+            "robot must be present then: {fix}")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (dict(join_schedule=LATE), "join_schedule=((0, 50), (1, 80)) " + NO_ROBOT.format(
+            when="tick 0", fix="leave a robot out of join_schedule")),
+        (dict(join_schedule=LATE, action_mode="strategy"),
+         "join_schedule=((0, 50), (1, 80)) " + NO_ROBOT.format(
+             when="tick 1, its first decisions",
+             fix="leave a robot out of join_schedule or let one join by tick 1")),
+        (dict(join_schedule=LATE, start="warm", warm_ticks=40),
+         "join_schedule=((0, 50), (1, 80)) " + NO_ROBOT.format(
+             when="tick 40", fix="leave a robot out of join_schedule or let one join by tick 40")),
+        (dict(join_schedule=((1, 50),), failure_schedule=((0, 20),), start="warm",
+              warm_ticks=40),
+         "join_schedule=((1, 50),) with failure_schedule=((0, 20),) " + NO_ROBOT.format(
+             when="tick 40", fix="leave a robot out of join_schedule or let one join by tick "
+                                 "40, and keep it from failing for good by then")),
+    ],
+)  # fmt: skip
+def test_the_env_refuses_a_schedule_with_no_robot_at_the_start(walled_map, options, message):
+    # was an episode whose agents was empty after reset: over, by PettingZoo's rules, before
+    # anyone joined
+    with pytest.raises(ValueError) as error:
+        ccpp_env.parallel_env(map_name=walled_map, n_agents=2, **options)
+    assert str(error.value) == message
+    schedules = {k: v for k, v in options.items() if k.endswith("_schedule")}
+    result = ccpp_env.run_trial(walled_map, "pgs", "usual", 100, seed=0, n_agents=2, **schedules)
+    assert result.ticks == 100  # run_trial plays it: no robot on the floor until one joins
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        dict(join_schedule=((0, 1), (1, 1)), action_mode="strategy", max_ticks=300),
+        dict(join_schedule=LATE, start="warm", warm_ticks=50, max_cycles=60),
+        dict(join_schedule=((1, 30),), failure_schedule=((0, 20, 30),), start="warm",
+             warm_ticks=40, max_cycles=60),  # robot_0 under repair at the start: in agents
+    ],
+)  # fmt: skip
+def test_a_schedule_with_a_robot_at_the_start_passes_pettingzoos_tests(walled_map, options):
+    from pettingzoo.test import parallel_api_test
+
+    parallel_api_test(ccpp_env.parallel_env(map_name=walled_map, n_agents=2, **options),
+                      num_cycles=100)  # fmt: skip
+    env = ccpp_env.parallel_env(map_name=walled_map, n_agents=2, **options)
+    env.reset(seed=0)
+    assert env.agents[0] == "robot_0"  # present at the start: the episode is open
+
+
 def test_the_papers_agents_carry_on_with_the_smaller_fleet():
     whole = ccpp_env.run_trial("d", "amtds-esc", "usual", 60_000, seed=4, n_agents=8)
     smaller = ccpp_env.run_trial("d", "amtds-esc", "usual", 60_000, seed=4, n_agents=8,

@@ -15,9 +15,13 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 import ccpp_env
 from ccpp_env import tasks
+from ccpp_env.bounds import protocol_bound
 from ccpp_env.cli import main
 from ccpp_env.envs import EnvConfig
-from ccpp_env.sweep import ResultStore, expand_grid
+from ccpp_env.maps import parse_map
+from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid
+from ccpp_env.sweep.report import summarize
+from ccpp_env.sweep.runner import run_spec
 from ccpp_env.sweep.spec import expand_tasks
 from ccpp_env.tasks import TINY_MAP, Task, get_task, register_task, run_task, task_names
 from ccpp_env.tasks_cli import add_tasks
@@ -31,6 +35,13 @@ FINGERPRINTS = {
     "paper-c-v0": "7aa9ea99aced3aaa",
     "paper-d-v0": "a33cc4e891775bdf",
     "tiny-v0": "a2972886d5def5bf",
+    "paper-d-mixed-v0": "8422367f3a83ffb9",
+    "paper-d-corners-v0": "633001a49be9e520",
+    "paper-d-blocks-v0": "cfdcb02a84ddef86",
+    "paper-d-failures-v0": "78194469bba3cbee",
+    "paper-d-unknown-p-v0": "d42bfdd67a9b295f",
+    "tiny-fleet-v0": "e4555bf901a2b3e0",
+    "tiny-unknown-p-v0": "6b4da7f4001f7fa1",
 }
 #: tiny-v0 spelled out: what the task must stay.
 TINY: dict[str, Any] = dict(map_str=TINY_MAP, n_agents=4, b_max=300.0, n_range=20, t_check=20)
@@ -70,11 +81,17 @@ def test_every_task_is_in_pettingzoo_registries(name):
     aec = pettingzoo.make("aec", f"ccpp/{name}", max_cycles=3)
     assert parallel.grid_map == task.grid_map() and parallel.max_num_agents == task.n_agents
     assert aec.possible_agents == parallel.possible_agents
-    assert pettingzoo.make("parallel", f"ccpp/{name}", n_agents=2).max_num_agents == 2
+    per_robot = [k for k, v in task.model_options.items() if isinstance(v, tuple) and v]
+    if not per_robot:  # an override of the fleet size
+        assert pettingzoo.make("parallel", f"ccpp/{name}", n_agents=2).max_num_agents == 2
+    else:  # values given per robot or per robot number do not fit another fleet
+        with pytest.raises(ValueError, match=r"(b_max|join_schedule)\S* .*is not valid"):
+            pettingzoo.make("parallel", f"ccpp/{name}", n_agents=2)
 
 
 def test_the_shipped_tasks_and_their_fingerprints():
-    assert TASKS == ("paper-a-v0", "paper-b-v0", "paper-c-v0", "paper-d-v0", "tiny-v0")
+    assert TASKS[:5] == ("paper-a-v0", "paper-b-v0", "paper-c-v0", "paper-d-v0", "tiny-v0")
+    assert set(TASKS) == set(FINGERPRINTS)
     assert {name: get_task(name).fingerprint() for name in TASKS} == FINGERPRINTS
     tiny = get_task("tiny-v0").grid_map()
     assert (tiny.height, tiny.width, tiny.n_nodes, tiny.d_req) == (9, 15, 79, 9.3)
@@ -82,6 +99,34 @@ def test_the_shipped_tasks_and_their_fingerprints():
     assert [get_task(f"paper-{m}-v0").grid_map() for m in "abcd"] == [
         ccpp_env.get_map(m) for m in "abcd"
     ]
+
+
+def test_the_scenario_tasks_are_their_scenarios():
+    corners = get_task("paper-d-corners-v0").grid_map()
+    assert corners == ccpp_env.get_map("d", bases="corners") and len(corners.bases) == 4
+    mixed = ccpp_env.ModelConfig(**get_task("paper-d-mixed-v0").model_arguments())
+    assert mixed.heterogeneous and mixed.c_reference == pytest.approx(11.25)
+    assert not get_task("paper-d-unknown-p-v0").model_options["known_p"]
+    assert get_task("paper-d-failures-v0").model_options["repair_time"] == 5000
+
+
+@pytest.mark.parametrize("action_mode", ["move", "strategy"])
+def test_tiny_fleet_shrinks_and_grows_within_an_episode_and_passes_pettingzoos_tests(
+    action_mode,
+):
+    make = lambda: ccpp_env.parallel_env(task="tiny-fleet-v0", action_mode=action_mode)  # noqa: E731
+    parallel_api_test(make(), num_cycles=1000)
+    parallel_seed_test(make, num_cycles=400)
+    env = make()
+    env.reset(seed=1)
+    assert env.agents == ["robot_0", "robot_1", "robot_2", "robot_3"]  # robot_4 joins later
+    sizes, repaired = [], False
+    while env.agents:
+        *_, infos = env.step({a: 0 for a in env.agents})
+        sizes.append(len(env.agents))
+        repaired = repaired or infos.get("robot_1", {}).get("in_repair", False)
+    assert sizes[-1] == 0 and repaired  # the episode ends with every robot truncated
+    assert 3 in sizes and 4 in sizes[sizes.index(3) :]  # robot_0 left, then robot_4 joined
 
 
 def test_get_task_errors_name_task_and_what_exists():
@@ -250,15 +295,37 @@ def test_report_reads_a_paper_task_sweep(tmp_path):
     assert "| d | pgs | usual | charge | 2 |" in (tmp_path / "out" / "summary.md").read_text()
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="ccpp report takes every map's "
-                   "energy bound by name: ccpp_env/sweep/report.py needs a guard")  # fmt: skip
 def test_report_reads_a_sweep_of_a_task_with_its_own_map(tmp_path):
+    # was an error: the report took every map's energy bound by name, and 'tiny' is none
     pytest.importorskip("matplotlib")
     db = str(tmp_path / "results.sqlite")
     assert main(["sweep", "--task", "tiny-v0", "--strategies", "pgs", "--regimes", "usual",
                  "--seeds", "0", "--ticks", "1000", "--db", db, "--workers", "1",
                  "--no-progress"]) == 0  # fmt: skip
     assert main(["report", "--db", db, "--out", str(tmp_path / "out")]) == 0
+    with ResultStore(db) as store:
+        (row,) = summarize(store.rows())
+    assert (row["map"], row["n_agents"], row["d_req"]) == ("tiny", 4, 9.3)
+    assert row["c_min"] == protocol_bound(parse_map(TINY_MAP), 9.3, 4).c_min  # the task's map
+    line = "| b_max=300.0, n_range=20, t_check=20 | tiny | pgs | usual | charge | 1 |"
+    assert line in (tmp_path / "out" / "options.md").read_text()  # the task's own options
+
+
+def test_report_bounds_the_map_each_trial_played_and_keeps_two_maps_of_one_name_apart(tmp_path):
+    # was the bound of the packaged map a for both, and one row of the two trials
+    specs = [TrialSpec("a", "pgs", "usual", 0, n_agents=4, ticks=500,
+                       map_options=(("half_size", 10), ("share", share)))
+             for share in (0.3, 0.6)]  # fmt: skip
+    with ResultStore(tmp_path / "variants.sqlite") as store:
+        for spec in specs:
+            store.add(spec, run_spec(spec))
+        table = summarize(store.rows())
+    bounds = [protocol_bound(ccpp_env.get_map("a", half_size=10, share=share), 45.0, 4).c_min
+              for share in (0.3, 0.6)]  # fmt: skip
+    assert [(row["map"], row["seeds"], row["c_min"]) for row in table] == [
+        ("a", 1, bounds[0]), ("a", 1, bounds[1])
+    ]  # fmt: skip
+    assert len(set(bounds)) == 2 and protocol_bound("a", 45.0, 4).c_min not in bounds
 
 
 def test_evaluate_task_scores_the_task_and_refuses_a_map_beside_it(capsys):
@@ -291,10 +358,12 @@ def test_ccpp_tasks_lists_the_registry(capsys):
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split()[:4] == ["task", "map", "robots", "d_req"]
     assert [line.split()[0] for line in lines[1:]] == list(TASKS)
-    assert lines[-1].split()[:4] == ["tiny-v0", "tiny", "4", "9.3"]
+    tiny = lines[1 + TASKS.index("tiny-v0")]
+    assert tiny.split()[:4] == ["tiny-v0", "tiny", "4", "9.3"]
     args = parser.parse_args(["tasks", "--json"])
     assert args.handler(args) == 0
-    assert [t["name"] for t in json.loads(capsys.readouterr().out)][-1] == "tiny"
+    listed = json.loads(capsys.readouterr().out)
+    assert [f"{t['name']}-v{t['version']}" for t in listed] == list(TASKS)
 
 
 def test_a_task_feeds_the_vector_env():

@@ -9,7 +9,7 @@ import ccpp_env
 from ccpp_env.config import ModelConfig
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.planning.crews import cursor_node, predicted_battery
-from ccpp_env.planning.tours import Role, closed_walk, plan_tours
+from ccpp_env.planning.tours import MAX_PERIOD, Role, closed_walk, plan_tours
 from ccpp_env.simulation import Simulation
 
 #: A corridor: the base, then three dirty nodes x1 x2 x3 (P = 1/8) in a row.
@@ -42,6 +42,16 @@ def test_the_corridor_plan_is_the_hand_computed_one():
     assert plan.periods[0] == pytest.approx(8.0) and plan.weights[0] == pytest.approx(0.1875)
     assert plan.moves_per_tick == pytest.approx(0.5)
     assert plan.planned_dirt == pytest.approx(1.3125)
+
+
+def test_a_huge_requirement_plans_the_longest_period():
+    # D_req = 1e308 gave T = inf: a cursor of speed 0, and robots_needed divided by it
+    sim = Simulation(corridor(1e308), ModelConfig(strategy="tours", n_agents=1), 0, capacity=1)
+    plan = plan_tours(sim.static.graph, 1e308, 0.0)
+    assert MAX_PERIOD == 2.0**61
+    assert plan.periods == (MAX_PERIOD,) and plan.slots == (1,) and plan.robots_needed == 1
+    assert plan.routes.walk_speed.tolist() == [4 / MAX_PERIOD]
+    assert plan.planned_dirt == 0.1875 * (MAX_PERIOD - 1.0)
 
 
 @pytest.mark.filterwarnings("ignore:strategy='tours' needs about")  # 3 robots: enough here

@@ -121,7 +121,10 @@ def _decide(i: int, now: int, static: Static, episode: Episode, rng: np.random.G
         if not check_trip(graph, agent, pos, target, params.charge_nearest):
             target, kind = agent.home, Trip.HOME_BATTERY
     planner.rest_run = 0
-    if target == pos:  # only at the base, when nothing is reachable even from there
+    # At its base with a target the battery check refused (beyond a charge's reach): charge if
+    # not full, else stand one tick and decide again. On maps wider than a battery's range most
+    # R and RS draws end here (docs/performance.md).
+    if target == pos:
         if agent.battery < agent.b_max:
             return _charge(planner, control, i)
         fleet.stats[i, Stat.REST_TICKS] += 1
@@ -188,7 +191,7 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
     world, fleet, control = episode.world, episode.fleet, episode.control
     now = t - params.el_lag  # the decision time: t - 1 by default
     if params.controller == Controller.MOVES:
-        plan_moves(now, graph, world, fleet, control, params, rng)
+        plan_moves(now, graph, episode.rates.p, world, fleet, control, params, rng)
         return 0
     if params.controller == Controller.TOURS:
         plan_tours(t, now, graph, static.routes, episode.crews, world, fleet, control, params, rng)
@@ -233,8 +236,9 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
         elif phase == Phase.ON:  # travel: one GPG step
             control.kinds[i] = Act.MOVE
             control.nodes[i] = next_step(
-                graph, world.t_visit, now, agent.position, planner.target, params.path_rule, rng
-            )
+                graph, episode.rates.p, world.t_visit, now, agent.position, planner.target,
+                params.path_rule, rng,
+            )  # fmt: skip
     return n_awaiting
 
 

@@ -199,7 +199,9 @@ def plan_tours(
         if role == Role.CREW:
             target = cursor_node(routes, crews.slot[i], t)
             if target != pos and distance(graph, pos, target) > 1:  # behind its cursor
-                target = next_step(graph, world.t_visit, now, pos, target, params.path_rule, rng)
+                target = next_step(
+                    graph, graph.p, world.t_visit, now, pos, target, params.path_rule, rng
+                )
             spend = b_cons if target != pos else 0.0
             if agent.battery - spend >= b_cons * distance(graph, target, base):
                 control.nodes[i] = target
@@ -213,8 +215,8 @@ def plan_tours(
                 planner.mode = Mode.CHARGING
                 role = Role.AT_BASE
             else:
-                control.nodes[i] = next_step(
-                    graph, world.t_visit, now, pos, goal, params.path_rule, rng
+                control.nodes[i] = next_step(  # tours plans with the map's P (known_p)
+                    graph, graph.p, world.t_visit, now, pos, goal, params.path_rule, rng
                 )
                 continue
         if role == Role.AT_BASE:  # charge; a full robot goes on charging: it stays full

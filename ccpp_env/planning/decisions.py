@@ -42,7 +42,7 @@ from ccpp_env.planning.presence import Presence
 from ccpp_env.planning.release import hold_at_base
 from ccpp_env.planning.strategies import (
     target_bnps,
-    target_pgs,
+    target_greedy,
     target_random,
     target_repulsive,
 )
@@ -54,6 +54,7 @@ def choose_target(
     i: int,
     t: int,
     graph: Graph,
+    p: np.ndarray,
     rows: ClassRows,
     agents: np.ndarray,
     t_visit: np.ndarray,
@@ -69,6 +70,7 @@ def choose_target(
         i: the agent.
         t: the decision time: EL is EL_t (the planners call it with t - 1 for tick t).
         graph: the graph.
+        p: the planners' P_v (``Rates.p``: the map's, or the estimate).
         rows: the graph's nodes by class and row (for BNPS).
         agents: ``World.agents``.
         t_visit: ``World.t_visit``.
@@ -81,12 +83,13 @@ def choose_target(
     if strategy == Strategy.R:
         return target_random(graph, pos, rng)
     if strategy == Strategy.PGS:
-        return target_pgs(order, t_visit, t, pos, params.n_g, rng)
+        return target_greedy(order, p, t_visit, t, pos, params.n_g, not params.known_p,
+                             params.pgs_sqrt, rng)  # fmt: skip
     if strategy == Strategy.BNPS:
         target, planner.theta = target_bnps(
-            graph, rows, order, t_visit, t, pos, planner.theta, params.n_g,
+            graph, p, rows, order, t_visit, t, pos, planner.theta, params.n_g,
             params.bnps_alpha, params.d_th, rng, learn_zero=params.bnps_learn_zero,
-            learn_always=params.bnps_every,
+            learn_always=params.bnps_every, scan=not params.known_p, sqrt_weight=params.pgs_sqrt,
         )  # fmt: skip
         return target
     return target_repulsive(
@@ -121,8 +124,9 @@ def wants_to_save(
     agent = world.agents[i]
     if agent.n_visited < params.min_visited:
         return False
+    p = episode.rates.p  # the map's P_v, or the fleet's estimate
     ev = estimate_requirement(
-        world.visited_list[i], agent.n_visited, graph.p, world.t_visit, t, params.n_range, rng,
+        world.visited_list[i], agent.n_visited, p, world.t_visit, t, params.n_range, rng,
         distinct=params.estimate_distinct,
     )  # fmt: skip
     met = requirement_met(ev, graph.p.shape[0], params.d_req, params.scale_to_total)
@@ -130,7 +134,7 @@ def wants_to_save(
     if not (met or recording):
         return False
     u_s, u_l = past_rates(fleet.recent[i], fleet.planners[i].recent_count, params.t_s, params.t_l)
-    u_f = planned_path_dirt(graph, world.t_visit, t, agent.position, target, params.path_rule)
+    u_f = planned_path_dirt(graph, p, world.t_visit, t, agent.position, target, params.path_rule)
     imp = importance(u_s, u_f, u_l)
     p_act = action_probability(imp)
     acted = met and rng.random() < p_act
@@ -170,8 +174,9 @@ def scripted_decision(
     if Controller.AMTDS <= params.controller <= Controller.AMTDS_ESC:
         strategy = select_strategy(q, params.epsilon, rng)
     target = choose_target(
-        strategy, i, now, graph, rows, world.agents, world.t_visit, order, planner, params, rng
-    )
+        strategy, i, now, graph, episode.rates.p, rows, world.agents, world.t_visit, order,
+        planner, params, rng,
+    )  # fmt: skip
     checked = target
     if not check_trip(graph, agent, agent.position, target, params.charge_nearest):
         checked = agent.home
@@ -287,8 +292,8 @@ def external_target(
     target = preset
     if target < 0:
         target = choose_target(
-            strategy, i, now, graph, rows, world.agents, world.t_visit, episode.order, planner,
-            params, rng,
+            strategy, i, now, graph, episode.rates.p, rows, world.agents, world.t_visit,
+            episode.order, planner, params, rng,
         )  # fmt: skip
     if not check_trip(graph, agent, agent.position, target, params.charge_nearest):
         return strategy, agent.home, Trip.HOME_BATTERY

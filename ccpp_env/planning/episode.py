@@ -16,6 +16,7 @@ from ccpp_env.core.world import World
 from ccpp_env.planning.fleet import CheckLog, Control, Fleet, PlanParams
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.presence import Events
+from ccpp_env.planning.rates import Rates
 from ccpp_env.planning.tours import Crews, Routes
 
 
@@ -24,7 +25,7 @@ class Static(NamedTuple):
 
     Attributes:
         graph: the graph and its P_v.
-        rows: the graph's nodes by dirt class and row (BNPS).
+        rows: the graph's nodes by dirt class and row (BNPS; one class when P is unknown).
         params: the planners' parameters (their ``controller`` says who decides).
         routes: the centralised planner's walks and slots (empty for other controllers).
         events: the robots' failures and repairs (none in the paper's setting).
@@ -49,6 +50,7 @@ class Episode(NamedTuple):
         control: the step's inputs (choices) and outputs (planned actions, gains).
         checks: the energy-saving tests, when a caller asked to keep them.
         crews: the centralised planner's slots and roles (empty for other controllers).
+        rates: the P_v the planners read: the map's, or the fleet's estimate (``known_p``).
     """
 
     world: World
@@ -59,3 +61,4 @@ class Episode(NamedTuple):
     control: Control
     checks: CheckLog
     crews: Crews
+    rates: Rates

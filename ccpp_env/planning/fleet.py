@@ -56,6 +56,9 @@ class PlanParams(NamedTuple):
     release_target: float
     release_gap: int
     charge_nearest: bool
+    known_p: bool
+    rate_prior_ticks: float
+    pgs_sqrt: bool
 
 
 #: A tick long before any episode (``released_at`` of a robot that never left the base).

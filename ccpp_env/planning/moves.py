@@ -32,6 +32,7 @@ def _move_is_safe(graph: Graph, agent: np.record, u: int) -> bool:
 def plan_moves(
     now: int,
     graph: Graph,
+    p: np.ndarray,
     world: World,
     fleet: Fleet,
     control: Control,
@@ -39,6 +40,8 @@ def plan_moves(
     rng: np.random.Generator,
 ) -> None:
     """Plan every agent's tick from its ``Action`` in ``control.choices``; illegal ones STAY.
+
+    A trip home follows GPG with ``p``, the planners' P_v (``Rates.p``).
 
     The loop body is written out, not called per agent: a call that takes the state tuples
     costs more than the plan itself.
@@ -71,7 +74,7 @@ def plan_moves(
             continue
         if planner.mode == Mode.TRAVEL:
             control.nodes[i] = next_step(
-                graph, world.t_visit, now, pos, base, params.path_rule, rng
+                graph, p, world.t_visit, now, pos, base, params.path_rule, rng
             )
             continue
         if Action.NORTH <= action <= Action.EAST:

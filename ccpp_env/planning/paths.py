@@ -19,6 +19,7 @@ from ccpp_env.planning.ties import offer
 @inline_kernel
 def next_step(
     graph: Graph,
+    p: np.ndarray,
     t_visit: np.ndarray,
     t: int,
     pos: int,
@@ -28,7 +29,8 @@ def next_step(
 ) -> int:
     """The node an agent steps to from ``pos`` towards ``target`` (``pos`` if already there).
 
-    EL is EL_t: the planners pass the decision time, t - 1 for tick t.
+    EL is EL_t with ``p`` the planners' P_v (``Rates.p``): the planners pass the decision
+    time, t - 1 for tick t.
     """
     d_here = distance(graph, pos, target)
     if d_here == 0:
@@ -38,7 +40,7 @@ def next_step(
         u = graph.neighbours[pos, k]
         if u < 0 or distance(graph, u, target) != d_here - 1:
             continue
-        el = expected_dirt(graph.p[u], t, t_visit[u]) if rule == PathRule.GPG else 0.0
+        el = expected_dirt(p[u], t, t_visit[u]) if rule == PathRule.GPG else 0.0
         take, best, ties = offer(el, best, ties, rng)
         if take:
             choice = u
@@ -47,7 +49,7 @@ def next_step(
 
 @kernel
 def planned_path_dirt(
-    graph: Graph, t_visit: np.ndarray, t_c: int, pos: int, target: int, rule: int
+    graph: Graph, p: np.ndarray, t_visit: np.ndarray, t_c: int, pos: int, target: int, rule: int
 ) -> float:
     """U_f, eq. (11): mean EL_t(v^i(t)) over t_c < t <= t_f along the planned path.
 
@@ -66,11 +68,11 @@ def planned_path_dirt(
             u = graph.neighbours[v, k]
             if u < 0 or distance(graph, u, target) != d_here - 1:
                 continue
-            el = expected_dirt(graph.p[u], t_c + step, t_visit[u]) if rule == PathRule.GPG else 0.0
+            el = expected_dirt(p[u], t_c + step, t_visit[u]) if rule == PathRule.GPG else 0.0
             if el > best:
                 choice, best = u, el
         v = choice
-        total += expected_dirt(graph.p[v], t_c + step, t_visit[v])
+        total += expected_dirt(p[v], t_c + step, t_visit[v])
     return total / d_total
 
 

@@ -48,7 +48,7 @@ def hold_at_base(i: int, t: int, kind: int, static: Static, episode: Episode) ->
     if params.release_true:
         estimate = float(truth)
     else:
-        estimate = expected_dirt(static.graph.p, episode.world.t_visit, tick)
+        estimate = expected_dirt(episode.rates.p, episode.world.t_visit, tick)
     last = fleet.planners[0].released_at
     for j in range(1, fleet.planners.shape[0]):
         last = max(last, fleet.planners[j].released_at)

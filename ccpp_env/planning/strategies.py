@@ -127,6 +127,78 @@ def target_pgs(
     return pos  # unreachable: j < tied_total
 
 
+@kernel
+def target_pgs_scan(
+    p: np.ndarray,
+    t_visit: np.ndarray,
+    t: int,
+    pos: int,
+    n_g: int,
+    sqrt_weight: bool,
+    rng: np.random.Generator,
+) -> int:
+    """PGS by a scan of every node, for rates that form no classes (the estimate of P_v).
+
+    The rule of ``target_pgs``: a uniform member of V_g^t, the N_g nodes of largest
+    EL_t(v) = p[v] (t - t_visit^v) (or sqrt(p[v]) (t - t_visit^v) with ``sqrt_weight``), ties
+    at its boundary entering at random, ``pos`` left out. O(m N_g).
+    """
+    m = p.shape[0]
+    k = min(n_g, m - 1)
+    top = np.full(k, -1.0)  # the k largest weights so far, descending, repeats kept
+    for v in range(m):
+        w = _pgs_weight(p[v], sqrt_weight) * (t - t_visit[v])
+        if v != pos and w > top[k - 1]:
+            j = k - 1
+            while j > 0 and top[j - 1] < w:
+                top[j] = top[j - 1]
+                j -= 1
+            top[j] = w
+    bound = top[k - 1]  # V_g^t: every node above it, and k - (their number) of those on it
+    strict = np.empty(k, dtype=np.int64)
+    n_strict, n_tied = 0, 0
+    for v in range(m):
+        w = _pgs_weight(p[v], sqrt_weight) * (t - t_visit[v])
+        if v != pos and w > bound:
+            strict[n_strict] = v
+            n_strict += 1
+        elif v != pos and w == bound:
+            n_tied += 1
+    r = int(rng.random() * k)
+    if r < n_strict:
+        return strict[r]
+    j = int(rng.random() * n_tied)  # a uniform node on the boundary
+    for v in range(m):
+        if v != pos and _pgs_weight(p[v], sqrt_weight) * (t - t_visit[v]) == bound:
+            if j == 0:
+                return v
+            j -= 1
+    return pos  # unreachable: j < n_tied
+
+
+@inline_kernel
+def _pgs_weight(p_v: float, sqrt_weight: bool) -> float:
+    return np.sqrt(p_v) if sqrt_weight else p_v
+
+
+@inline_kernel
+def target_greedy(
+    order: VisitOrder,
+    p: np.ndarray,
+    t_visit: np.ndarray,
+    t: int,
+    pos: int,
+    n_g: int,
+    scan: bool,
+    sqrt_weight: bool,
+    rng: np.random.Generator,
+) -> int:
+    """PGS: from the visit order by dirt class (P known), or by a scan of ``p`` (``scan``)."""
+    if scan:
+        return target_pgs_scan(p, t_visit, t, pos, n_g, sqrt_weight, rng)
+    return target_pgs(order, t_visit, t, pos, n_g, rng)
+
+
 @inline_kernel
 def _spread(count: np.ndarray, total: int, used: int) -> None:
     """Turn count[x], how many of ``used`` coordinates x_j equal x, into sum_j |x - x_j|.
@@ -232,6 +304,7 @@ def _learn_theta(theta: float, el: float, alpha: float, learn_zero: bool) -> flo
 @inline_kernel
 def target_bnps(
     graph: Graph,
+    p: np.ndarray,
     rows: ClassRows,
     order: VisitOrder,
     t_visit: np.ndarray,
@@ -244,6 +317,8 @@ def target_bnps(
     rng: np.random.Generator,
     learn_zero: bool = False,
     learn_always: bool = True,
+    scan: bool = False,
+    sqrt_weight: bool = False,
 ) -> tuple[int, float]:
     """BNPS [recon]: the dirtiest neighbour above a learned threshold, else PGS.
 
@@ -254,16 +329,17 @@ def target_bnps(
     ``learn_zero``): from every target by default, or only from PGS fallbacks without
     ``learn_always`` (option ``bnps_update="fallback"``). The fallback-only rule locks: a
     theta learned in the first ticks is so small that some neighbour always beats it, BNPS
-    never falls back again and theta never moves (``docs/model.md``).
+    never falls back again and theta never moves (``docs/model.md``). EL reads ``p``, the
+    planners' rates; ``scan`` and ``sqrt_weight`` choose the PGS fallback (``target_greedy``).
 
     Returns:
         The target and the (possibly updated) threshold.
     """
     if not np.isnan(theta):
-        v, el = dirtiest_neighbour(graph, rows, t_visit, t, pos, d_th, rng)
+        v, el = dirtiest_neighbour(graph, p, rows, t_visit, t, pos, d_th, rng)
         if v >= 0 and el >= theta:
             if learn_always:
                 theta = _learn_theta(theta, el, alpha, learn_zero)
             return v, theta
-    v = target_pgs(order, t_visit, t, pos, n_g, rng)
-    return v, _learn_theta(theta, expected_dirt(graph.p[v], t, t_visit[v]), alpha, learn_zero)
+    v = target_greedy(order, p, t_visit, t, pos, n_g, scan, sqrt_weight, rng)
+    return v, _learn_theta(theta, expected_dirt(p[v], t, t_visit[v]), alpha, learn_zero)

@@ -11,7 +11,9 @@ and each node periodically. ``plan_tours`` turns that into routes:
    periodic case). Minimising sum_w L_w / T_w subject to sum_w W_w (T_w - 1) = D_target,
    with D_target = (1 - ``tours_margin``) D_req, gives
 
-       T_w = sqrt(L_w / W_w) (D_target + sum_u W_u) / sum_u sqrt(L_u W_u).
+       T_w = sqrt(L_w / W_w) (D_target + sum_u W_u) / sum_u sqrt(L_u W_u),
+
+   at least 1 and at most ``MAX_PERIOD`` (a huge D_req needs almost no sweeping).
 
 3. **Slots.** A walk swept at sigma_w = L_w / T_w nodes per tick needs ceil(sigma_w) cursors
    (slots), spaced evenly along it and moving at sigma_w / ceil(sigma_w) <= 1 node per tick.
@@ -230,11 +232,24 @@ class TourPlan(NamedTuple):
     routes: Routes
 
 
+#: The longest period T_w, in ticks: half the clock's range (``MAX_INTEGER`` / 2). A D_req so
+#: large that the requirement holds without sweeping makes T_w huge, or inf (the cursors
+#: would stand still, at speed 0); capped, a cursor still moves, at most twice around its
+#: walk in the longest run, and its position's arithmetic stays within int64.
+MAX_PERIOD = float(2**61)
+
+
 def _periods(lengths: list[int], weights: list[float], d_target: float) -> list[float]:
-    """T_w minimising sum L_w / T_w with sum W_w (T_w - 1) = d_target (module docstring)."""
+    """T_w minimising sum L_w / T_w with sum W_w (T_w - 1) = d_target (module docstring).
+
+    Each T_w lies in [1, ``MAX_PERIOD``].
+    """
     total = d_target + sum(weights)
     scale = total / sum(math.sqrt(n * w) for n, w in zip(lengths, weights, strict=True))
-    return [max(1.0, math.sqrt(n / w) * scale) for n, w in zip(lengths, weights, strict=True)]
+    return [
+        min(max(1.0, math.sqrt(n / w) * scale), MAX_PERIOD)
+        for n, w in zip(lengths, weights, strict=True)
+    ]
 
 
 def _groupings(n_classes: int) -> list[list[range]]:
