@@ -13,9 +13,15 @@ cleaned (only the 501 map has such corners). The maps carry no D_req: the paper'
 calibration rule (``docs/model.md``: usual behaviour gives D near 0.8 D_req) derives it as
 D_req = D_usual / 0.8, with D_usual the mean D of amtds-esc usual over its timed ticks at the
 same map and fleet, which is always measured first (its row shows the D_req it gives).
+The walled sweep (``--walled-sides``) adds rooms of 50 x 50 nodes to the same maps: a wall
+on every 50th row and column (25 from the base), each with a door of three cells in the
+middle of every room's side. Up to ``MAX_TABLE_NODES`` nodes (side 179) the distances come
+from an m x m table; a larger map keeps distance fields (``ccpp_env.core.fields``), and the
+note says how many breadth-first searches filled them.
 
 **Points.** The map sweep (``--sides`` at ``--side-fleet`` robots), the fleet sweep
-(``--fleets`` on the ``--fleet-side`` map) and the largest map with the largest fleet. Each
+(``--fleets`` on the ``--fleet-side`` map), the largest map with the largest fleet and the
+walled sweep (``--walled-sides`` at ``--side-fleet`` robots). Each
 point (map, fleet, strategy/regime) runs in a fresh subprocess: a tiny trial loads (or
 compiles) the numba kernels, then the map is parsed and the ``Simulation`` built ("setup s"),
 then a burn-in of whole battery cycles ((1 + k_charge B_cons) B_max / B_cons = 3,600 ticks; at
@@ -33,7 +39,8 @@ and a node axis. "RSS +MB": the growth of the subprocess's peak resident set
 temporaries of the setup included. tracemalloc is not used: it misses numba's allocations.
 
 **Fits.** Least squares on log-log: us/tick ~ nodes^a over the map sweep, us/tick ~ robots^b
-over the fleet sweep; held bytes per node and per robot are the slopes of a straight line.
+over the fleet sweep, us/tick ~ nodes^w over the walled sweep's maps with distance fields;
+held bytes per node and per robot are the slopes of a straight line.
 
 **Env.** ``ccpp_env.parallel_env(action_mode="strategy")``, every deciding robot choosing
 PGS, on the ``--fleet-side`` map at ``--env-fleets`` robots and on the ``--env-sides`` maps
@@ -83,6 +90,8 @@ class Args:
     """map side of the fleet sweep"""
     largest: bool = True
     """also measure the largest side with the largest fleet"""
+    walled_sides: str = "101,201,351,501"
+    """comma-separated map sides of the walled sweep at --side-fleet robots (empty: none)"""
     strategies: str = "amtds-esc/usual,amtds-esc/both,pgs/usual,rs/usual,tours/usual"
     """comma-separated strategy/regime pairs"""
     seconds: float = 1.0
@@ -111,6 +120,7 @@ QUICK: dict[str, Any] = {
     "side_fleet": 3,
     "fleets": "2,4",
     "fleet_side": 21,
+    "walled_sides": "61",
     "seconds": 0.01,
     "min_cycles": 1,
     "max_cycles": 1,
@@ -139,7 +149,8 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
     args = cli_args.parse_args(Args, argv, description=(__doc__ or "").split("\n\n")[0])
     bad = [f"{s}/{r}" for s, r in strategy_pairs(args.strategies)
            if s not in STRATEGIES or r not in REGIMES]  # fmt: skip
-    sides = numbers(args.sides) + numbers(args.env_sides) + [args.fleet_side]
+    sides = numbers(args.sides) + numbers(args.env_sides) + numbers(args.walled_sides)
+    sides.append(args.fleet_side)
     if bad:
         message = f"--strategies: unknown {', '.join(bad)}"
     elif any(side < 3 or side % 2 == 0 for side in sides):
@@ -185,6 +196,28 @@ def open_map(side: int, reach: float = 450.0) -> str:
                 cells.append("g" if r % 5 == 0 and c % 5 == 0 else ".")
         rows.append("".join(cells))
     return "\n".join(rows)
+
+
+#: The walled sweep's rooms: a wall every ``ROOM`` rows and columns, doors of ``DOOR`` cells.
+ROOM, DOOR = 50, 3
+
+
+def walled_map(side: int) -> str:
+    """``open_map(side)`` with rooms of ``ROOM`` x ``ROOM`` nodes (see the module docstring).
+
+    The walls lie ``ROOM // 2`` rows and columns from the base, each with a door of ``DOOR``
+    cells in the middle of every room's side.
+    """
+    middle, half_door = side // 2, DOOR // 2
+    rows = [list(row) for row in open_map(side).splitlines()]
+    for k in range(side):
+        wall = (k - middle) % ROOM == ROOM // 2
+        for j in range(side):
+            offset = (j - middle) % ROOM
+            door = min(offset, ROOM - offset) <= half_door
+            if wall and not door:
+                rows[k][j] = rows[j][k] = "#"  # row k and column k
+    return "\n".join("".join(row) for row in rows)
 
 
 def held_arrays(value: Any, path: str) -> Iterator[tuple[str, np.ndarray]]:
@@ -249,7 +282,9 @@ def measure_trial(point: dict[str, Any]) -> dict[str, Any]:
     rss = peak_rss()
     start = time.perf_counter()
     config = ModelConfig(strategy=strategy, regime=regime, n_agents=n, d_req=point["d_req"])
-    grid_map = parse_map(open_map(side), name=f"open{side}")
+    walled = point.get("walled", False)
+    text = walled_map(side) if walled else open_map(side)
+    grid_map = parse_map(text, name=f"{'walled' if walled else 'open'}{side}")
     m = grid_map.n_nodes
     cycle = battery_cycle(config)
     burn = cycle * max(1, math.ceil(12 * m / n / cycle))
@@ -273,9 +308,19 @@ def measure_trial(point: dict[str, Any]) -> dict[str, Any]:
         times.append(time.perf_counter() - start)
     last = int(metrics.window[0]["n_closed"])
     dirt = float(np.mean(metrics.D[np.arange(first, last) % capacity])) if last > first else 0.0
+    note = note_of(caught)
+    graph = sim.static.graph
+    if walled:
+        cache = graph.fields
+        searched = f"fields: {cache.capacity} rows, {int(cache.searches[0]):,} searches"
+        distances = f"table {m:,}^2" if graph.dist.size else searched
+        if graph.open_grid:
+            distances = "no wall fits"
+        note = "; ".join(filter(None, (distances, note)))
     return {
         **point, "nodes": m, "ticks": cycles * cycle, "rate": cycle / min(times),
-        "setup": setup, "rss": max(0, peak_rss() - rss), "D": dirt, "note": note_of(caught),
+        "setup": setup, "rss": max(0, peak_rss() - rss), "D": dirt, "note": note,
+        "fields": bool(graph.fields.capacity),
         **memory_held(sim.static, sim.episode, n, m),
     }  # fmt: skip
 
@@ -357,6 +402,10 @@ def trial_row(sweep: str, r: dict[str, Any]) -> str:
     )
 
 
+#: A point's results key: (side, robots, strategy, regime, walled).
+Key = tuple[int, int, str, str, bool]
+
+
 def fit(xs: Sequence[float], ys: Sequence[float], log: bool = True) -> float:
     """The least-squares slope of ys on xs (of their logarithms with ``log``); NaN if < 2."""
     if len(xs) < 2:
@@ -367,28 +416,33 @@ def fit(xs: Sequence[float], ys: Sequence[float], log: bool = True) -> float:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def print_fits(args: Args, results: dict[tuple[int, int, str, str], dict[str, Any]]) -> None:
+def print_fits(args: Args, results: dict[Key, dict[str, Any]]) -> None:
     """The growth exponents and the memory slopes of every strategy."""
-    sides, fleets = numbers(args.sides), numbers(args.fleets)
+    sides, fleets, walled = numbers(args.sides), numbers(args.fleets), numbers(args.walled_sides)
     print(
         f"\n| strategy | a: us/tick ~ nodes^a ({args.side_fleet} robots) "
         f"| b: us/tick ~ robots^b (side {args.fleet_side}) "
+        f"| w: us/tick ~ nodes^w (walled, fields, {args.side_fleet} robots) "
         f"| held bytes per node ({args.side_fleet} robots) "
         f"| held bytes per robot ({args.fleet_side**2:,} nodes) | robot x node bytes per pair |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for strategy, regime in strategy_pairs(args.strategies):
-        by_side = [results.get((s, args.side_fleet, strategy, regime)) for s in sides]
-        by_fleet = [results.get((args.fleet_side, n, strategy, regime)) for n in fleets]
+        by_side = [results.get((s, args.side_fleet, strategy, regime, False)) for s in sides]
+        by_fleet = [results.get((args.fleet_side, n, strategy, regime, False)) for n in fleets]
+        by_walls = [results.get((s, args.side_fleet, strategy, regime, True)) for s in walled]
         ok_side = [r for r in by_side if r and "error" not in r]
         ok_fleet = [r for r in by_fleet if r and "error" not in r]
+        ok_walls = [r for r in by_walls if r and "error" not in r and r["fields"]]
         a = fit([r["nodes"] for r in ok_side], [1 / r["rate"] for r in ok_side])
         b = fit([r["robots"] for r in ok_fleet], [1 / r["rate"] for r in ok_fleet])
+        w = fit([r["nodes"] for r in ok_walls], [1 / r["rate"] for r in ok_walls])
         per_node = fit([r["nodes"] for r in ok_side], [r["held"] for r in ok_side], log=False)
         per_robot = fit([r["robots"] for r in ok_fleet], [r["held"] for r in ok_fleet], log=False)
         pair = [r["pairs"] / (r["robots"] * r["nodes"]) for r in ok_side + ok_fleet]
         print(
-            f"| {strategy}/{regime} | {a:.2f} | {b:.2f} | {per_node:,.0f} | {per_robot:,.0f} "
+            f"| {strategy}/{regime} | {a:.2f} | {b:.2f} | {w:.2f} | {per_node:,.0f} "
+            f"| {per_robot:,.0f} "
             f"| {max(pair, default=math.nan):.2f} |"
         )
 
@@ -430,51 +484,73 @@ def print_env(args: Args) -> None:
         )
 
 
+def limit_floor(side: int, kind: str) -> np.ndarray:
+    """The floor of a limit case: ``open``, ``walled`` (a wall border) or ``serpentine``.
+
+    The serpentine's walls fill every other row but one cell, at alternate ends: one path
+    that winds through the whole map, its middle node ``side**2 / 4`` moves from its ends.
+    """
+    floor = np.ones((side, side), dtype=bool)
+    if kind == "walled":
+        floor[[0, -1], :] = floor[:, [0, -1]] = False
+    elif kind == "serpentine":
+        floor[1::2, :] = False
+        floor[1::4, -1] = floor[3::4, 0] = True
+    return floor
+
+
 def limit_cases() -> list[tuple[str, int, int, str]]:
     """(map, nodes, robots, verdict) of the sizes the library accepts or refuses today."""
     from ccpp_env.core.graph import MAX_TABLE_NODES, build_graph
     from ccpp_env.simulation import MAX_ROBOT_NODES, check_sizes
 
     cases = []
-    for side, walled, n in ((501, False, 500), (501, False, 1594), (1001, False, 500),
-                            (501, True, 20), (181, True, 20), (179, True, 20)):  # fmt: skip
-        floor = np.ones((side, side), dtype=bool)
-        if walled:
-            floor[[0, -1], :] = floor[:, [0, -1]] = False
+    for side, kind, n in ((501, "open", 500), (501, "open", 1594), (1001, "open", 500),
+                          (179, "walled", 20), (181, "walled", 20), (501, "walled", 500),
+                          (2001, "walled", 20), (501, "serpentine", 20)):  # fmt: skip
+        floor = limit_floor(side, kind)
         m = int(floor.sum())
-        name = f"{side} x {side} {'with a wall border' if walled else 'open'}"
-        if walled and m <= MAX_TABLE_NODES:  # accepted, but the table is not built here
+        names = {"open": "open", "walled": "with a wall border",
+                 "serpentine": "serpentine (one winding path)"}  # fmt: skip
+        name = f"{side} x {side} {names[kind]}"
+        if kind == "walled" and m <= MAX_TABLE_NODES:  # accepted, but the table is not built
             verdict = (f"accepted (not built here): an m x m int16 distance table of "
                        f"{2 * m * m / 2**30:.2f} GiB, {m:,} breadth-first searches")  # fmt: skip
         else:
             try:
-                graph = build_graph(floor, np.where(floor, 1e-6, 0.0), (side // 2, side // 2))
+                base = (side // 2, side // 2) if kind != "serpentine" else (side // 2, 0)
+                graph = build_graph(floor, np.where(floor, 1e-6, 0.0), base, robots=n)
                 with warnings.catch_warnings():  # of floor beyond a battery's range
                     warnings.simplefilter("ignore")
                     check_sizes(graph, ModelConfig(n_agents=n))
                 verdict = (f"accepted: robot x node arrays {5 * n * m / 2**30:.2f} GiB "
                            f"(at most {MAX_ROBOT_NODES // m:,} robots)")  # fmt: skip
+                cache = graph.fields
+                if cache.capacity:
+                    rows = f"{cache.capacity} rows of {2 * m / MB:.2f} MB"
+                    verdict += f"; distance fields: {rows} ({cache.rows.nbytes / MB:.0f} MB)"
             except ValueError as error:
                 verdict = f"refused: {error}"
         cases.append((name, m, n, verdict))
     return cases
 
 
-def measure(args: Args) -> dict[tuple[int, int, str, str], dict[str, Any]]:
-    """Measure and print every trial point; return the results by (side, robots, pair)."""
-    sweeps = [("nodes", s, args.side_fleet) for s in numbers(args.sides)]
-    sweeps += [("robots", args.fleet_side, n) for n in numbers(args.fleets)]
+def measure(args: Args) -> dict[Key, dict[str, Any]]:
+    """Measure and print every trial point; return the results by ``Key``."""
+    sweeps = [("nodes", s, args.side_fleet, False) for s in numbers(args.sides)]
+    sweeps += [("robots", args.fleet_side, n, False) for n in numbers(args.fleets)]
     if args.largest and args.sides and args.fleets:
-        sweeps.append(("largest", max(numbers(args.sides)), max(numbers(args.fleets))))
+        sweeps.append(("largest", max(numbers(args.sides)), max(numbers(args.fleets)), False))
+    sweeps += [("walled", s, args.side_fleet, True) for s in numbers(args.walled_sides)]
     pairs = strategy_pairs(args.strategies)
-    results: dict[tuple[int, int, str, str], dict[str, Any]] = {}
+    results: dict[Key, dict[str, Any]] = {}
     print(TRIAL_HEADER)
     print("|" + "---|" * (TRIAL_HEADER.count("|") - 1))
-    for sweep, side, n in sweeps:
+    for sweep, side, n, walled in sweeps:
         base = {"kind": "trial", "side": side, "robots": n, "seed": args.seed,
                 "seconds": args.seconds, "min_cycles": args.min_cycles,
-                "max_cycles": args.max_cycles}  # fmt: skip
-        key = (side, n, *CALIBRATION)
+                "max_cycles": args.max_cycles, "walled": walled}  # fmt: skip
+        key: Key = (side, n, *CALIBRATION, walled)
         if key not in results:
             calibration = run_point({**base, "strategy": CALIBRATION[0],
                                      "regime": CALIBRATION[1], "d_req": None})  # fmt: skip
@@ -483,7 +559,7 @@ def measure(args: Args) -> dict[tuple[int, int, str, str], dict[str, Any]]:
             results[key] = calibration
         d_req = results[key]["derived_d_req"]
         for strategy, regime in pairs:
-            key = (side, n, strategy, regime)
+            key = (side, n, strategy, regime, walled)
             if key not in results:
                 results[key] = run_point({**base, "strategy": strategy, "regime": regime,
                                           "d_req": d_req})  # fmt: skip
@@ -504,7 +580,7 @@ def main(argv: list[str] | None = None) -> int:
     if sides and fleets:
         pair = strategy_pairs(args.strategies)[0]
         print_largest(results.get((max(sides), max(fleets) if args.largest else args.side_fleet,
-                                   *pair)))  # fmt: skip
+                                   *pair, False)))  # fmt: skip
     print_env(args)
     print("\nsizes the library accepts and refuses today:\n")
     print("| map | nodes | robots | verdict |\n|---|---|---|---|")

@@ -334,7 +334,8 @@ class Simulation:
         self.config = config
         self.d_req = d_req
         self.rng = np.random.default_rng(seed)
-        graph = build_graph(grid_map.floor, grid_map.p_grid, grid_map.base, grid_map.bases)
+        graph = build_graph(grid_map.floor, grid_map.p_grid, grid_map.base, grid_map.bases,
+                            robots=config.n_agents)  # fmt: skip
         self.static = build_static(graph, config, d_req)
         self.episode = new_episode(self.static, config, self.rng, capacity, check_capacity)
 

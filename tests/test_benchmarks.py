@@ -231,10 +231,11 @@ def test_scaling_benchmark_prints_its_tables():
     import re
 
     out = done.stdout
-    rows = re.findall(r"^\| (nodes|robots|largest) \| (\d+) \| [\d,]+ \| (\d+) \| (\S+) \| "
+    rows = re.findall(r"^\| (nodes|robots|largest|walled) \| (\d+) \| [\d,]+ \| (\d+) \| (\S+) \| "
                       r"[\d,]+ \| ([\d.e+]+) \|", out, re.M)  # fmt: skip
     points = {(sweep, int(side), int(n), pair) for sweep, side, n, pair, _ in rows}
-    assert len(rows) == len(points) == 2 * (2 + 2 + 1), out  # 2 sides, 2 fleets, the largest
+    # 2 sides, 2 fleets, the largest, 1 walled side
+    assert len(rows) == len(points) == 2 * (2 + 2 + 1 + 1), out
     assert {pair for *_, pair in points} == {"amtds-esc/both", "tours/usual"}
     assert all(float(rate) > 0 for *_, rate in rows)
     assert "failed" not in out
@@ -242,7 +243,11 @@ def test_scaling_benchmark_prints_its_tables():
         assert re.search(rf"^\| {pair} \| -?\d+\.\d\d \| -?\d+\.\d\d \| ", out, re.M), pair
     assert re.search(r"^\| 21 \| 441 \| 2 \| \d+ \| [\d.e+]+ \|", out, re.M)  # the env
     assert re.search(r"^\| 501 x 501 open \| 251,001 \| 1594 \| refused: ", out, re.M)
-    assert re.search(r"^\| 501 x 501 with a wall border \| [\d,]+ \| 20 \| refused: ", out, re.M)
+    assert re.search(r"^\| walled \| 61 \| 3,[\d,]+ \| 3 \| .* \| table 3,[\d,]+\^2 \|", out, re.M)
+    fields = r"accepted: .*; distance fields: 1001 rows of 0.47 MB"  # two a robot
+    assert re.search(rf"^\| 501 x 501 with a wall border \| 249,001 \| 500 \| {fields}", out, re.M)
+    serpentine = r"refused: map has walls, .* no node may lie more than 16,383 moves"
+    assert re.search(rf"^\| 501 x 501 serpentine .* \| {serpentine}", out, re.M)
 
 
 def test_tasks_benchmark_prints_a_row_per_task_and_regime():

@@ -2,7 +2,9 @@
 
 Nodes are the floor cells of a grid map in row-major order. Moves are 4-neighbour. On an open
 rectangular grid the shortest-path distance is the Manhattan distance; where walls exist a
-breadth-first-search table holds every pairwise distance.
+breadth-first-search table holds every pairwise distance, and on a walled map of more than
+``MAX_TABLE_NODES`` nodes a cache of distance fields (``ccpp_env.core.fields``) gives the same
+distances.
 """
 
 from __future__ import annotations
@@ -11,12 +13,22 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ccpp_env.core.fields import (
+    DistanceFields,
+    build_fields,
+    cache_capacity,
+    empty_fields,
+    field_distance,
+    field_from,
+    search_into,
+)
 from ccpp_env.core.jit import inline_kernel, kernel
 
 #: Neighbour slots, in this order: north (row - 1), south, west (col - 1), east.
 NEIGHBOUR_OFFSETS = ((-1, 0), (1, 0), (0, -1), (0, 1))
 
-#: Largest walled map whose distance table is built (int16 distances, m * m * 2 bytes).
+#: Largest walled map whose distance table is built (int16 distances, m * m * 2 bytes, 1.9 GiB);
+#: a larger one keeps distance fields (``ccpp_env.core.fields``).
 MAX_TABLE_NODES = 32_000
 
 
@@ -31,9 +43,12 @@ class Graph(NamedTuple):
         p_grid: (H, W) float64 P_v of each cell, 0 on walls (for scans by coordinates).
         base: node index of the charging base v_base (the first of several).
         open_grid: True when d(u, v) is the Manhattan distance (no walls).
-        dist: (m, m) int16 distance table when ``open_grid`` is False, else shape (0, 0).
+        dist: (m, m) int16 distance table of a walled map of at most ``MAX_TABLE_NODES``
+            nodes, else shape (0, 0).
         bases: (k,) int64 node index of every charging base, ``base`` first.
         nearest_base: (m,) int64 the base nearest each node (the lowest index among ties).
+        fields: the distance fields of a larger walled map, the bases' pinned (else empty).
+            The only arrays of the graph that change: the cache, never a distance.
     """
 
     rc: np.ndarray
@@ -46,42 +61,39 @@ class Graph(NamedTuple):
     dist: np.ndarray
     bases: np.ndarray
     nearest_base: np.ndarray
+    fields: DistanceFields
 
 
 @inline_kernel
 def distance(graph: Graph, a: int, b: int) -> int:
-    """Return d(a, b), the length of a shortest path between nodes a and b."""
+    """Return d(a, b), the length of a shortest path between nodes a and b.
+
+    Without a table, b's distance field is searched for if neither end has one cached: pass
+    second the end that stays over many calls (a trip's target, a robot's own node).
+    """
     if graph.open_grid:
         return abs(graph.rc[a, 0] - graph.rc[b, 0]) + abs(graph.rc[a, 1] - graph.rc[b, 1])
-    return int(graph.dist[a, b])
+    if graph.dist.shape[0] > 0:
+        return int(graph.dist[a, b])
+    return field_distance(graph.fields, graph.neighbours, a, b)
 
 
 def distances_from(graph: Graph, node: int) -> np.ndarray:
-    """(m,) int64 d(node, v) for every node v (the Manhattan distance or the table's row)."""
+    """(m,) int64 d(node, v) for every node v (Manhattan, the table's row or a field)."""
     if graph.open_grid:
         return np.abs(graph.rc - graph.rc[node]).sum(axis=1)
-    return np.asarray(graph.dist[node], dtype=np.int64)
+    if graph.dist.shape[0] > 0:
+        return np.asarray(graph.dist[node], dtype=np.int64)
+    return field_from(graph.fields, graph.neighbours, node)
 
 
 @kernel
 def _bfs_table(neighbours: np.ndarray) -> np.ndarray:
     m = neighbours.shape[0]
-    table = np.full((m, m), -1, dtype=np.int16)
+    table = np.empty((m, m), dtype=np.int16)
     queue = np.empty(m, dtype=np.int64)
     for source in range(m):
-        row = table[source]
-        row[source] = 0
-        queue[0] = source
-        head, tail = 0, 1
-        while head < tail:
-            u = queue[head]
-            head += 1
-            for k in range(4):
-                w = neighbours[u, k]
-                if w >= 0 and row[w] < 0:
-                    row[w] = row[u] + 1
-                    queue[tail] = w
-                    tail += 1
+        search_into(neighbours, source, table[source], queue)
     return table
 
 
@@ -90,6 +102,7 @@ def build_graph(
     p_grid: np.ndarray,
     base_rc: tuple[int, int],
     bases_rc: tuple[tuple[int, int], ...] = (),
+    robots: int = 1,
 ) -> Graph:
     """Build the graph of a grid map.
 
@@ -98,12 +111,16 @@ def build_graph(
         p_grid: (H, W) float64 P_v of each cell (ignored on walls).
         base_rc: (row, col) of the charging base (the first).
         bases_rc: (row, col) of every base, ``base_rc`` among them (default: that one only).
+        robots: The fleet the graph serves: a walled map without a table caches two distance
+            fields a robot (``ccpp_env.core.fields.cache_capacity``).
 
     Returns:
-        The graph, with a distance table if the map has walls.
+        The graph, with a distance table if the map has walls and at most
+        ``MAX_TABLE_NODES`` nodes, with distance fields if it has more.
 
     Raises:
-        ValueError: if the map has walls and more than ``MAX_TABLE_NODES`` nodes.
+        ValueError: if a walled map without a table has a node more than
+            ``MAX_FIELD_DISTANCE / 2`` moves from the base (its int16 fields could overflow).
     """
     floor = np.asarray(floor, dtype=bool)
     height, width = floor.shape
@@ -116,22 +133,18 @@ def build_graph(
         inside = (r >= 0) & (r < height) & (c >= 0) & (c < width)
         neighbours[inside, k] = node_index[r[inside], c[inside]]
     open_grid = bool(floor.all())
-    if open_grid:
-        dist = np.zeros((0, 0), dtype=np.int16)
-    else:
-        if len(rc) > MAX_TABLE_NODES:
-            raise ValueError(
-                f"map has walls and {len(rc)} nodes; walled maps may have at most "
-                f"{MAX_TABLE_NODES} nodes (the distance table takes m*m*2 bytes)"
-            )
-        dist = _bfs_table(neighbours)
+    with_table = not open_grid and len(rc) <= MAX_TABLE_NODES
+    dist = _bfs_table(neighbours) if with_table else np.zeros((0, 0), dtype=np.int16)
     p_cells = np.where(floor, np.asarray(p_grid, dtype=np.float64), 0.0)
     p = np.ascontiguousarray(p_cells[rc[:, 0], rc[:, 1]])
     base = int(node_index[base_rc[0], base_rc[1]])
     others = [int(node_index[r, c]) for r, c in bases_rc if (r, c) != tuple(base_rc)]
     bases = np.array([base, *others], dtype=np.int64)
+    fields = empty_fields()
+    if not open_grid and not with_table:
+        fields = build_fields(neighbours, bases, cache_capacity(len(rc), len(bases), robots))
     graph = Graph(rc, node_index, neighbours, p, p_cells, base, open_grid, dist, bases,
-                  np.full(len(rc), base, dtype=np.int64))  # fmt: skip
+                  np.full(len(rc), base, dtype=np.int64), fields)  # fmt: skip
     if len(bases) > 1:
         to_bases = np.stack([distances_from(graph, b) for b in bases])
         graph = graph._replace(nearest_base=bases[np.argmin(to_bases, axis=0)])

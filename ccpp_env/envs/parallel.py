@@ -236,8 +236,9 @@ class CCPPEnv(ParallelEnv):
         #: the simulation's clock at an episode's start (the warm-up's ticks, or 0)
         self.start_tick: int = s.warm_ticks if s.start == "warm" else 0
         self.graph = build_graph(
-            self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base, self.grid_map.bases
-        )
+            self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base, self.grid_map.bases,
+            robots=self.config.n_agents,
+        )  # fmt: skip
         moves = s.moves
         self.n_actions = len(Action) if moves else len(Choice)
         d_req = float(self.d_req) if self.d_req is not None else math.inf

@@ -99,7 +99,7 @@ def dirtiest_neighbour(
             while j < end and rows.cols[j] <= c0 + reach:
                 u = rows.nodes[j]
                 j += 1
-                if u == pos or (not graph.open_grid and distance(graph, pos, u) > d_th):
+                if u == pos or (not graph.open_grid and distance(graph, u, pos) > d_th):
                     continue
                 take, best, ties = offer(p[u] * (t - t_visit[u]), best, ties, rng)  # EL_t(u), eq. 2
                 if take:
