@@ -242,6 +242,21 @@ def _open_sums(
     return rows, cols
 
 
+@inline_kernel
+def _agents_search_less(graph: Graph, agents: np.ndarray, n_samples: int) -> bool:
+    """Whether the agents' distance fields take fewer searches than the samples'.
+
+    Only without a distance table (``ccpp_env.core.fields``): an agent's field costs a
+    search unless cached (a base's always is).
+    """
+    if graph.fields.slot.shape[0] == 0:
+        return False
+    searches = 0
+    for j in range(agents.shape[0]):
+        searches += graph.fields.slot[agents[j].position] < 0
+    return searches < n_samples
+
+
 @kernel
 def target_repulsive(
     graph: Graph,
@@ -270,6 +285,7 @@ def target_repulsive(
     n_samples = min(n_rep, m - 1) if distinct else n_rep
     drawn = np.empty(n_samples if distinct else 0, dtype=np.int64)
     split = graph.open_grid
+    from_agents = not split and _agents_search_less(graph, agents, n_samples)
     if split:
         row_sum, col_sum = _open_sums(graph, agents, i, include_self)
     else:
@@ -283,10 +299,13 @@ def target_repulsive(
         total = 0
         if split:
             total = row_sum[graph.rc[v, 0]] + col_sum[graph.rc[v, 1]]
-        else:
+        else:  # the end put second is the one whose distance field is searched for
             for j in range(agents.shape[0]):
                 if j != i or include_self:
-                    total += distance(graph, agents[j].position, v)
+                    if from_agents:
+                        total += distance(graph, v, agents[j].position)
+                    else:
+                        total += distance(graph, agents[j].position, v)
         take, best_score, ties = offer(float(total if farthest else -total), best_score, ties, rng)
         if take:
             best_v = v
