@@ -22,7 +22,7 @@ import ccpp_env.core.fields as fields_module
 import ccpp_env.core.graph as graph_module
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
 from ccpp_env.core.fields import PINNED
-from ccpp_env.core.graph import build_graph, distance, distances_from
+from ccpp_env.core.graph import build_graph, distance, distances_from, within_one_move
 from ccpp_env.simulation import Simulation
 
 #: 9 rows x 13 columns: walls that force detours, two bases, three dirt classes.
@@ -67,6 +67,7 @@ def test_every_distance_is_the_tables_whatever_the_cache_holds(maze, monkeypatch
     pairs = np.random.default_rng(0).permutation([(a, b) for a in range(m) for b in range(m)])
     for a, b in pairs:  # in random order, so that fields come and go
         assert distance(fields, a, b) == distance(table, a, b)
+        assert within_one_move(fields, a, b) == (distance(table, a, b) <= 1)
     assert cache.searches[0] > cache.capacity  # fields were replaced
     pinned = cache.stamp == PINNED
     assert sorted(cache.source[pinned]) == sorted(fields.bases)  # the bases' fields stayed

@@ -78,6 +78,17 @@ def distance(graph: Graph, a: int, b: int) -> int:
     return field_distance(graph.fields, graph.neighbours, a, b)
 
 
+@inline_kernel
+def within_one_move(graph: Graph, a: int, b: int) -> bool:
+    """Whether d(a, b) <= 1 (the same node or neighbours), without a distance query."""
+    if a == b:
+        return True
+    for k in range(4):
+        if graph.neighbours[a, k] == b:
+            return True
+    return False
+
+
 def distances_from(graph: Graph, node: int) -> np.ndarray:
     """(m,) int64 d(node, v) for every node v (Manhattan, the table's row or a field)."""
     if graph.open_grid:

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ccpp_env.core.graph import Graph, distance
+from ccpp_env.core.graph import Graph, distance, within_one_move
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.world import Act, World
 from ccpp_env.planning.codes import Mode, Stat, Trip
@@ -198,7 +198,7 @@ def plan_tours(
         control.kinds[i], control.nodes[i] = Act.MOVE, pos
         if role == Role.CREW:
             target = cursor_node(routes, crews.slot[i], t)
-            if target != pos and distance(graph, pos, target) > 1:  # behind its cursor
+            if not within_one_move(graph, pos, target):  # behind its cursor
                 target = next_step(
                     graph, graph.p, world.t_visit, now, pos, target, params.path_rule, rng
                 )
