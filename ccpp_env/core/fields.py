@@ -103,8 +103,8 @@ def empty_fields(capacity: int = 0, m: int = 0) -> DistanceFields:
 def cache_capacity(m: int, pinned: int, robots: int) -> int:
     """The rows of a cache for a fleet of ``robots`` on ``m`` nodes with ``pinned`` bases.
 
-    Two fields a robot (its target's and one of the moment) and ``MIN_CACHE_FIELDS`` more,
-    within ``FIELD_CACHE_BYTES``; never fewer than the pinned fields and four more.
+    Two fields a robot (its target's and one of the moment), at least ``MIN_CACHE_FIELDS``,
+    within ``FIELD_CACHE_BYTES``; never fewer than four beyond the pinned ones.
     """
     wanted = pinned + max(MIN_CACHE_FIELDS, 2 * robots)
     affordable = FIELD_CACHE_BYTES // (2 * m)
