@@ -206,17 +206,20 @@ def walled_map(side: int) -> str:
     """``open_map(side)`` with rooms of ``ROOM`` x ``ROOM`` nodes (see the module docstring).
 
     The walls lie ``ROOM // 2`` rows and columns from the base, each with a door of ``DOOR``
-    cells in the middle of every room's side.
+    cells in the middle of every room's side; a side cut short by the map's edge that this
+    leaves without a door gets one in its middle, so that every node is reachable.
     """
     middle, half_door = side // 2, DOOR // 2
     rows = [list(row) for row in open_map(side).splitlines()]
-    for k in range(side):
-        wall = (k - middle) % ROOM == ROOM // 2
-        for j in range(side):
-            offset = (j - middle) % ROOM
-            door = min(offset, ROOM - offset) <= half_door
-            if wall and not door:
-                rows[k][j] = rows[j][k] = "#"  # row k and column k
+    lines = [k for k in range(side) if (k - middle) % ROOM == ROOM // 2]
+    for k in lines:
+        door = np.array([min(o, ROOM - o) <= half_door for o in (np.arange(side) - middle) % ROOM])
+        cuts = [-1, *lines, side]
+        for start, end in zip(cuts[:-1], cuts[1:], strict=True):  # a room's side: start+1..end-1
+            if end - start > 1 and not door[start + 1 : end].any():
+                door[(start + end) // 2] = True
+        for j in np.flatnonzero(~door):
+            rows[k][j] = rows[j][k] = "#"  # row k and column k
     return "\n".join("".join(row) for row in rows)
 
 
