@@ -34,6 +34,11 @@ except ImportError as error:  # a Stable-Baselines3 VecEnv needs SB3
     ) from error
 
 
+#: SB3's rewards are float32: a finite float64 reward beyond this (energy_weight=1e308) is
+#: held at it, not turned into inf.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
 class CCPPVecEnv(VecEnv):
     """K copies of ``CCPPEnv(**env_kwargs)`` as one vectorised env of K * n_agents slots.
 
@@ -110,7 +115,7 @@ class CCPPVecEnv(VecEnv):
         ended = []
         for k, env in enumerate(self.envs):
             reward, truncated, info = env.conclude_step(int(played[k]))
-            rewards[k * n : (k + 1) * n] = reward
+            rewards[k * n : (k + 1) * n] = np.clip(reward, -FLOAT32_MAX, FLOAT32_MAX)
             infos.extend(info)
             if truncated:
                 ended.append(k)

@@ -158,6 +158,22 @@ def test_bases_off_a_small_map_are_off_the_map_not_a_wall():
     assert (edge.height, edge.bases) == (51, ((0, 0), (0, 50), (50, 0), (50, 50)))
 
 
+@pytest.mark.parametrize("offset", [10, 25, 40])
+def test_block_bases_follow_the_blocks_block_offset(offset):
+    # the bases stood at (+-25, +-25) whatever block_offset said: off the blocks' centres
+    grid = get_map("d", bases="blocks", block_offset=offset)
+    centre = grid.height // 2
+    corners = {(centre - y, centre + x) for x in (-offset, offset) for y in (-offset, offset)}
+    assert set(grid.bases) == corners
+    for r, c in grid.bases:  # each at a red core's cell, amid the gray of its block
+        assert grid.rows[r][c] == "B"
+        assert (
+            {grid.rows[r + dr][c + dc] for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))}
+            == {grid.rows[centre + offset + 1][centre + offset]}
+            != {"."}
+        )
+
+
 @pytest.mark.parametrize(
     ("name", "options", "param"),
     [

@@ -137,3 +137,19 @@ def test_ppo_and_maskable_ppo_train_through_the_vec_env(mode):
                       device="cpu")  # fmt: skip
     model.learn(total_timesteps=512)
     assert model.num_timesteps >= 512
+
+
+def test_a_reward_beyond_float32_is_held_at_its_limit_not_inf():
+    # energy_weight=1e308 gives finite float64 rewards near -1e308: float32 made them -inf
+    from ccpp_env.vector import FLOAT32_MAX
+
+    venv = VecCheckNan(make_vec_env(2, energy_weight=1e308, **SMALL), raise_exception=True)
+    venv.seed(0)
+    venv.reset()
+    rng, seen = np.random.default_rng(0), []
+    for _ in range(20):
+        _, rewards, _, _ = venv.step(random_masked(venv.venv, rng))
+        seen.append(rewards)
+    rewards = np.concatenate(seen)
+    assert np.isfinite(rewards).all() and rewards.dtype == np.float32
+    assert rewards.min() == np.float32(-FLOAT32_MAX)  # a robot that moved paid the price

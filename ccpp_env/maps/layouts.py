@@ -318,8 +318,10 @@ def _default_map(name: str) -> GridMap:
 BASE_PLACES: Mapping[str, tuple[tuple[int, int], ...]] = MappingProxyType({
     "centre": ((0, 0),),
     "corners": ((-1, 1), (1, 1), (-1, -1), (1, -1)),  # scaled to +-half_size
-    "blocks": ((-25, 25), (25, 25), (-25, -25), (25, -25)),
+    "blocks": ((-1, 1), (1, 1), (-1, -1), (1, -1)),  # scaled to +-block_offset (25)
 })  # fmt: skip
+#: The block centres' offset of maps (c) and (d) when ``block_offset`` is not given.
+DEFAULT_BLOCK_OFFSET = 25
 
 
 def get_map(name: str, bases: str = "centre", **layout_options: Any) -> GridMap:
@@ -328,9 +330,10 @@ def get_map(name: str, bases: str = "centre", **layout_options: Any) -> GridMap:
     Args:
         name: One of :data:`MAP_NAMES`.
         bases: Where the charging bases are (``BASE_PLACES``): ``centre`` (the paper's one),
-            ``corners`` (four, one in each corner) or ``blocks`` (four, at (+-25, +-25), the
-            block centres of maps (c) and (d)). Moving the base off the centre gives its cell
-            the dirt class most of its neighbours have.
+            ``corners`` (four, one in each corner) or ``blocks`` (four, at (+-block_offset,
+            +-block_offset), the block centres of maps (c) and (d); 25 unless the layout
+            option says otherwise). Moving the base off the centre gives its cell the dirt
+            class most of its neighbours have.
         **layout_options: Options of the map's generator (see :data:`LAYOUTS`); with none the
             packaged data file is loaded (cached; maps are immutable).
 
@@ -339,7 +342,7 @@ def get_map(name: str, bases: str = "centre", **layout_options: Any) -> GridMap:
 
     Raises:
         ValueError: for an unknown name or ``bases``, a bad layout option, or bases off the
-            map (``blocks`` needs ``half_size >= 25``).
+            map (``blocks`` needs ``half_size >= block_offset``).
         TypeError: for an unknown layout option.
     """
     if not isinstance(bases, str) or bases not in BASE_PLACES:  # a list is not hashable
@@ -350,13 +353,16 @@ def get_map(name: str, bases: str = "centre", **layout_options: Any) -> GridMap:
         grid = _default_map(_check_name(name))
     else:
         grid = parse_map(generate_layout(name, **layout_options))
-    return grid if bases == "centre" else _with_bases(grid, bases)
+    if bases == "centre":
+        return grid
+    offset = layout_options.get("block_offset", DEFAULT_BLOCK_OFFSET)  # validated by its layout
+    return _with_bases(grid, bases, int(offset))
 
 
-def _with_bases(grid: GridMap, where: str) -> GridMap:
+def _with_bases(grid: GridMap, where: str, block_offset: int) -> GridMap:
     """``grid`` with its centre base replaced by the bases of ``BASE_PLACES[where]``."""
     half = grid.height // 2
-    scale = half if where == "corners" else 1
+    scale = {"corners": half, "blocks": block_offset}.get(where, 1)
     cells = [(half - y * scale, half + x * scale) for x, y in BASE_PLACES[where]]
     rows = [list(row) for row in grid.rows]
     p_grid = np.array(grid.p_grid)
@@ -371,6 +377,7 @@ def _with_bases(grid: GridMap, where: str) -> GridMap:
     p_grid[r0, c0] = p_grid[donor] if donor is not None else 0.0
     base_p = grid.base_p
     for (x, y), (r, c) in zip(BASE_PLACES[where], cells, strict=True):
+        x, y = x * scale, y * scale
         if not (0 <= r < grid.height and 0 <= c < grid.width):
             far = max(abs(x), abs(y))
             raise ValueError(
