@@ -212,12 +212,12 @@ def walled_map(side: int) -> str:
     middle, half_door = side // 2, DOOR // 2
     rows = [list(row) for row in open_map(side).splitlines()]
     lines = [k for k in range(side) if (k - middle) % ROOM == ROOM // 2]
-    for k in lines:
-        door = np.array([min(o, ROOM - o) <= half_door for o in (np.arange(side) - middle) % ROOM])
-        cuts = [-1, *lines, side]
-        for start, end in zip(cuts[:-1], cuts[1:], strict=True):  # a room's side: start+1..end-1
-            if end - start > 1 and not door[start + 1 : end].any():
-                door[(start + end) // 2] = True
+    door = np.array([min(o, ROOM - o) <= half_door for o in (np.arange(side) - middle) % ROOM])
+    cuts = [-1, *lines, side]
+    for start, end in zip(cuts[:-1], cuts[1:], strict=True):  # a room's side: start+1..end-1
+        if end - start > 1 and not door[start + 1 : end].any():
+            door[(start + end) // 2] = True
+    for k in lines:  # every wall has the same doors
         for j in np.flatnonzero(~door):
             rows[k][j] = rows[j][k] = "#"  # row k and column k
     return "\n".join("".join(row) for row in rows)

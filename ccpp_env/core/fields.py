@@ -163,8 +163,8 @@ def build_fields(neighbours: np.ndarray, pinned: np.ndarray, capacity: int) -> D
     wide = np.empty(m, dtype=np.int64)  # int64 first: a longer distance must not wrap
     for r, node in enumerate(pinned):
         search_into(neighbours, int(node), wide, fields.queue)
-        farthest = int(wide.max())
-        if r == 0 and 2 * farthest > MAX_FIELD_DISTANCE:
+        farthest = int(wide.max()) if r == 0 else 0  # the first base bounds every distance
+        if 2 * farthest > MAX_FIELD_DISTANCE:
             raise ValueError(
                 f"map has walls, {m:,} nodes and a node {farthest:,} moves from the base; a "
                 f"walled map without a distance table keeps int16 distance fields, so no node "
