@@ -8,7 +8,8 @@ STAMP := $(VENV)/.installed
 TORCH := torch==2.13.0
 EXTRAS := dev,train,plot,ray
 
-.PHONY: setup setup-all test test-oldest test-clients lint typecheck pytest demo bench clean clean-cache
+.PHONY: setup setup-all test test-fast test-oldest test-clients lint typecheck warm pytest demo bench \
+	clean clean-cache
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -32,10 +33,24 @@ lint: setup
 typecheck: setup
 	$(BIN)/mypy
 
-pytest: setup
-	$(BIN)/python -m pytest -q -m "(slow or not slow) and not clients"
+# Compile (or load from the cache) the simulation and the env's step once, before pytest
+# starts its two workers (each would compile the same code at the same time).
+warm: setup
+	$(BIN)/ccpp compile
+
+# Every test, the slow ones (full grids, statistical and full-scale runs) included.
+pytest: warm
+	$(BIN)/python -m pytest -q -n 2 -m "(slow or not slow) and not clients"
 
 test: lint typecheck pytest
+
+# The contributor's loop: the unit and kernel tests on tiny maps, the default subsets of
+# the grids (README, "Contributing"); about a minute on 2 cores with a warm cache.
+SLOW_MODULES := test_baselines test_benchmarks test_clients test_cli test_examples test_large_walls \
+	test_learning test_reproduction test_scaling_fixes test_sweep test_unknown_rates
+FAST_TESTS := $(filter-out $(foreach t,$(SLOW_MODULES),tests/$(t).py),$(wildcard tests/test_*.py))
+test-fast: warm
+	$(BIN)/python -m pytest -q -n 2 -m "not slow and not clients" $(FAST_TESTS)
 
 # The env's suite against the oldest PettingZoo and Gymnasium that pyproject admits, in a
 # venv of its own (.ci/run runs it; `pettingzoo.register` exists only from 1.27).
@@ -79,7 +94,7 @@ demo: setup
 bench: setup
 	$(BIN)/python benchmarks/speed.py
 
-# Compiled numba code lives under ~/.cache/ccpp_env/numba-<hash of the sources>.
+# Compiled numba code lives under ~/.cache/ccpp_env/numba-<hash of the compiled code>.
 clean-cache:
 	rm -rf "$${XDG_CACHE_HOME:-$$HOME/.cache}/ccpp_env"
 

@@ -17,9 +17,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import ccpp_env
-from ccpp_env.cli_args import parse_args
-from ccpp_env.cli_options import parse_seeds
-from ccpp_env.core.jit import announce_compilation
+from ccpp_env.cli.args import parse_args
+from ccpp_env.cli.options import parse_seeds
+from ccpp_env.core.jit import NOTICE
 from ccpp_env.trial import default_warmup, mean_se
 
 
@@ -54,7 +54,6 @@ def main(argv: Sequence[str] | None = None) -> None:
     except argparse.ArgumentTypeError as error:
         raise SystemExit(f"benchmark: error: --seeds: {error}") from None
     warmup = default_warmup(args.ticks) if args.warmup < 0 else args.warmup
-    compiling = announce_compilation()
     start = time.perf_counter()
     print(
         f"map {args.map}, {args.agents} agents, {args.ticks} ticks x seeds {args.seeds} per cell;"
@@ -101,7 +100,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             " leaves again),\nwhich saves nothing; --return-mode dock rests robots at the base"
             " instead (docs/model.md)."
         )
-    note = " (the first run compiled the core)" if compiling else ""
+    note = " (the first run compiled the core)" if NOTICE.announced else ""
     print(f"done in {time.perf_counter() - start:.1f} s{note}")
 
 

@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ccpp_env.cli_args import add_dataclass_arguments
-from ccpp_env.cli_options import parse_seeds
+from ccpp_env.cli.args import add_dataclass_arguments
+from ccpp_env.cli.options import parse_seeds
 from ccpp_env.config import PAPER_STRATEGIES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.envs.config import ACTION_MODES, STARTS, EnvConfig
 from ccpp_env.maps import MAP_NAMES

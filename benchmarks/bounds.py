@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ccpp_env import MAP_NAMES, get_map
 from ccpp_env.bounds import energy_lower_bound, protocol_bound
-from ccpp_env.cli_args import parse_args
+from ccpp_env.cli.args import parse_args
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

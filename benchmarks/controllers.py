@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from ccpp_env.bounds import scored_bound
-from ccpp_env.cli_args import parse_args
-from ccpp_env.cli_options import parse_seeds
+from ccpp_env.cli.args import parse_args
+from ccpp_env.cli.options import parse_seeds
 from ccpp_env.maps import MAP_NAMES, get_map
 from ccpp_env.sweep import ResultStore, TrialSpec, run_sweep
 from ccpp_env.sweep.report import options_text, summarize

@@ -19,7 +19,7 @@ from pettingzoo import ParallelEnv
 
 import ccpp_env
 from ccpp_env.checks import check_choice
-from ccpp_env.cli_args import parse_args
+from ccpp_env.cli.args import parse_args
 
 
 @dataclass(frozen=True)

@@ -27,8 +27,8 @@ from baselines.commands import write_csv
 from baselines.evaluation import EvalSpec, evaluate_all, summarise
 from baselines.learning import load_policy, train
 from baselines.recipes import constrained_recipe, default_recipe
-from ccpp_env.cli_args import parse_args
-from ccpp_env.cli_options import parse_seeds
+from ccpp_env.cli.args import parse_args
+from ccpp_env.cli.options import parse_seeds
 from ccpp_env.trial import default_warmup
 
 #: The paper's agents beside the models: R and PGS, and AMTDS/ESC under every regime.

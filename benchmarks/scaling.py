@@ -67,7 +67,8 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env import STRATEGIES, cli_args, parse_map, run_trial
+from ccpp_env import STRATEGIES, parse_map, run_trial
+from ccpp_env.cli import args as cli_args
 from ccpp_env.config import REGIMES, ModelConfig
 
 #: The paper's calibration: usual behaviour gives D of about this share of D_req.

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import ccpp_env
-from ccpp_env.cli_args import parse_args
-from ccpp_env.cli_options import parse_seeds
+from ccpp_env.cli.args import parse_args
+from ccpp_env.cli.options import parse_seeds
 from ccpp_env.sweep.runner import run_tasks
 from ccpp_env.trial import mean_se
 

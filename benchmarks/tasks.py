@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.cli_args import parse_args
-from ccpp_env.cli_options import parse_seeds
+from ccpp_env.cli.args import parse_args
+from ccpp_env.cli.options import parse_seeds
 from ccpp_env.sweep.runner import run_spec, run_tasks
 from ccpp_env.sweep.spec import TrialSpec, expand_tasks
 from ccpp_env.tasks import get_task, task_names

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ccpp_env.cli_args import parse_args
+from ccpp_env.cli.args import parse_args
 from ccpp_env.envs import CCPPEnv
 from ccpp_env.vector import make_vec_env
 

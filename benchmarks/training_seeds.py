@@ -22,8 +22,8 @@ from baselines.commands import write_csv
 from baselines.evaluation import EvalSpec, evaluate_all
 from baselines.learning import train_seeds
 from baselines.recipes import constrained_recipe
-from ccpp_env.cli_args import parse_args
-from ccpp_env.cli_options import parse_seeds
+from ccpp_env.cli.args import parse_args
+from ccpp_env.cli.options import parse_seeds
 from ccpp_env.maps import get_map
 from ccpp_env.trial import default_warmup, mean_se
 

@@ -1,10 +1,11 @@
-"""The episode type and its one tick loop, ``advance``.
+"""The episode's constructors, and ``Simulation``: a seeded run of the scripted agents.
 
 ``Static`` holds what one map and one config fix (shared by every copy of a batch),
-``Episode`` everything a reset creates. ``new_episode`` is the one constructor: ``run_trial``
-(through ``Simulation``), the env and the vector env all build their episodes with it, and
-every tick of every controller (the scripted agents, external choices, external moves) is
-played by ``advance``.
+``Episode`` everything a reset creates (``ccpp_env.planning.episode``). ``build_static`` and
+``new_episode`` are the one pair of constructors: ``run_trial`` (through ``Simulation``), the
+env and the vector env all build their episodes with them, and every tick of every
+controller (the scripted agents, external choices, external moves, tours) is played by the
+one tick loop ``advance`` (``ccpp_env.planning.tick``).
 """
 
 from __future__ import annotations
@@ -14,20 +15,19 @@ import warnings
 import numpy as np
 
 from ccpp_env.config import ModelConfig
-from ccpp_env.core.dirt import REMAINING, arrive_dirt, init_dirt
+from ccpp_env.core.dirt import init_dirt
 from ccpp_env.core.graph import Graph, build_graph, distances_from
-from ccpp_env.core.jit import borrow, kernel
-from ccpp_env.core.metrics import accumulate_metrics, close_window, init_metrics
+from ccpp_env.core.metrics import close_window, init_metrics
 from ccpp_env.core.visit_order import init_visit_order
-from ccpp_env.core.world import Battery, init_world, step_world
+from ccpp_env.core.world import Battery, init_world
 from ccpp_env.maps import GridMap
-from ccpp_env.planning.codes import Controller, Gain, Mode, Trip
-from ccpp_env.planning.controller import plan_fleet, record_tick
+from ccpp_env.planning.codes import Controller, Mode, Trip
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
 from ccpp_env.planning.neighbourhood import build_class_rows
-from ccpp_env.planning.presence import Presence, build_events, update_presence
-from ccpp_env.planning.rates import Rates, estimated_rates, known_rates, learn_rates
+from ccpp_env.planning.presence import Presence, build_events
+from ccpp_env.planning.rates import Rates, estimated_rates, known_rates
+from ccpp_env.planning.tick import advance
 from ccpp_env.planning.tours import init_crews, no_routes, plan_tours
 
 
@@ -253,54 +253,6 @@ def warm_start(
         control=init_control(config.n_agents),
         checks=init_check_log(0),
     )
-
-
-@kernel
-def advance(
-    static: Static, episode: Episode, rng: np.random.Generator, max_ticks: int
-) -> tuple[int, int]:
-    """Play ticks until an agent awaits a choice or ``max_ticks`` ticks are complete.
-
-    Each tick: dirt arrives (eq. 1), the fleet plans (``plan_fleet``), the world steps
-    (eqs. 3-5), the planners book it, the window sums grow (eqs. 7-8), and each robot's
-    ``Gain`` columns add up. A tick whose planning waits for choices stays open
-    (``control.tick_open``): the next call plans the awaiting agents with
-    ``control.choices`` and completes it.
-
-    Returns:
-        (ticks completed, agents awaiting a choice).
-    """
-    static, episode, rng = borrow(static), borrow(episode), borrow(rng)
-    graph, rows, params, _, events = static
-    world, dirt, order, fleet, metrics, control, _, _, rates = episode
-    played = 0
-    while True:
-        t = world.clock[0] + 1
-        if not control.tick_open[0]:
-            if played >= max_ticks:
-                return played, 0
-            arrive_dirt(dirt, t, rng)
-            if events.any:
-                update_presence(t, events, world, fleet, rng)
-            control.planned[:] = False
-            control.tick_open[0] = True
-        waiting = plan_fleet(t, static, episode, rng)
-        if waiting > 0:
-            return played, waiting
-        energy = step_world(world, dirt, order, control.kinds, control.nodes, t)
-        record_tick(fleet, world, params)
-        if not params.known_p:
-            learn_rates(rates, world, t, params.rate_prior_ticks)
-        accumulate_metrics(metrics, dirt.counters[REMAINING], energy)
-        excess = max(0.0, dirt.counters[REMAINING] / params.d_req - 1.0)  # 0 for d_req = inf
-        violated = 1.0 if excess > 0.0 else 0.0
-        for i in range(world.agents.shape[0]):
-            control.gains[i, Gain.DIRT] += world.agents[i].vacuumed
-            control.gains[i, Gain.ENERGY] += world.agents[i].energy
-            control.gains[i, Gain.EXCESS] += excess
-            control.gains[i, Gain.VIOLATED] += violated
-        control.tick_open[0] = False
-        played += 1
 
 
 class Simulation:

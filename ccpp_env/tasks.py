@@ -229,8 +229,22 @@ def register_task(task: Task, *, replace: bool = False) -> Task:
             f"({task.name}-v{max(versions(task.name)) + 1})"
         )
     _TASKS[task.id] = task
-    _register_in_pettingzoo(task)
+    if _IN_PETTINGZOO:
+        _register_in_pettingzoo(task)
     return task
+
+
+#: Whether the tasks are in PettingZoo's registries: ``import ccpp_env`` puts them there when
+#: PettingZoo is imported (``register_in_pettingzoo``); a task registered later goes at once.
+_IN_PETTINGZOO = False
+
+
+def register_in_pettingzoo() -> None:
+    """Put every task, and every task registered from now on, in PettingZoo's registries."""
+    global _IN_PETTINGZOO
+    _IN_PETTINGZOO = True
+    for task in _TASKS.values():
+        _register_in_pettingzoo(task)
 
 
 def _register_in_pettingzoo(task: Task) -> None:
@@ -243,7 +257,7 @@ def _register_in_pettingzoo(task: Task) -> None:
     with warnings.catch_warnings():  # replace=True re-registers on purpose
         warnings.simplefilter("ignore")
         for kind, entry in (("parallel", "parallel_env"), ("aec", "env")):
-            register(kind, f"{NAMESPACE}/{task.id}", entry_point=f"ccpp_env.envs:{entry}",
+            register(kind, f"{NAMESPACE}/{task.id}", entry_point=f"ccpp_env.ccpp_v0:{entry}",
                      kwargs={"task": task.id})  # fmt: skip
 
 
@@ -351,4 +365,12 @@ register_task(Task("tiny-unknown-p", 0, "the tiny room; the robots estimate P_v 
                    model_options={**_TINY_OPTIONS, "known_p": False},
                    env_options={"max_cycles": 1000}))  # fmt: skip
 
-__all__ = ["Task", "get_task", "register_task", "run_task", "task_names", "versions"]
+__all__ = [
+    "Task",
+    "get_task",
+    "register_in_pettingzoo",
+    "register_task",
+    "run_task",
+    "task_names",
+    "versions",
+]

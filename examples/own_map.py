@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import ccpp_env
-from ccpp_env.cli_args import parse_args
+from ccpp_env.cli.args import parse_args
 
 #: Two rooms joined by a door; the kitchen (k) gets dirty ten times faster than the hall (h).
 FLAT = """

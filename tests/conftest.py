@@ -22,8 +22,12 @@ def walled_map() -> ccpp_env.GridMap:
     return ccpp_env.parse_map(WALLED_MAP, legend=WALLED_LEGEND, d_req=2.0, name="walled")
 
 
-@pytest.fixture(scope="session", autouse=True)
+@pytest.fixture(scope="session")
 def compiled_core() -> None:
-    """Compile (or load) the core once before any test, so that worker processes started by
-    tests (sweeps, scripts) load the cached machine code instead of compiling it at once."""
-    ccpp_env.run_trial("d", "amtds-esc", "both", ticks=200, seed=0)
+    """Compile (or load) the core before a test that starts processes (sweeps, scripts), so
+    that they load the cached machine code instead of each compiling it at once. Only the
+    modules that start processes ask for it: no other test pays a compile it does not use
+    (``make pytest`` and ``make test-fast`` compile once before pytest starts its workers)."""
+    from ccpp_env.cli.compile import warm
+
+    warm()

@@ -14,6 +14,9 @@ import ccpp_env
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED, arrive_dirt, init_dirt, vacuum
 from ccpp_env.reference import BernoulliDirt
 
+#: These tests start processes that load the compiled core.
+pytestmark = pytest.mark.usefixtures("compiled_core")
+
 SPEED = Path(__file__).resolve().parents[1] / "benchmarks" / "speed.py"
 
 # 24 nodes in four classes, P in {0.3, 0.05, 0.001, 0} (the base is clean: base_p 0).

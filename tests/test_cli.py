@@ -15,10 +15,13 @@ from pathlib import Path
 import pytest
 
 import ccpp_env
-from ccpp_env import cli
+from ccpp_env.cli import command as cli
 from ccpp_env.config import ModelConfig
 from ccpp_env.sweep import ResultStore
 from ccpp_env.sweep.report import summarize
+
+#: These tests start processes that load the compiled core.
+pytestmark = pytest.mark.usefixtures("compiled_core")
 
 TINY_MAP = "#####\n#.B.#\n#r.g#\n#####\n"
 
@@ -256,7 +259,7 @@ def test_the_library_never_imports_the_baselines():
         "import importlib, pkgutil, sys\n"
         "import ccpp_env\n"
         "for module in pkgutil.walk_packages(ccpp_env.__path__, 'ccpp_env.'):\n"
-        "    if module.name != 'ccpp_env.maps.__main__':\n"
+        "    if not module.name.endswith('.__main__'):\n"
         "        importlib.import_module(module.name)\n"
         "print(sorted(name for name in sys.modules if name.split('.')[0] == 'baselines'))\n"
     )
@@ -305,7 +308,7 @@ def test_the_default_burn_in_follows_the_window_the_user_set(capsys, tmp_path):
 
 
 def test_ctrl_c_ends_in_one_line_and_exit_code_130(capsys, monkeypatch):
-    import ccpp_env.cli as module
+    import ccpp_env.cli.command as module
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt

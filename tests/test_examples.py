@@ -10,6 +10,9 @@ import pytest
 
 import ccpp_env
 
+#: These tests start processes that load the compiled core.
+pytestmark = pytest.mark.usefixtures("compiled_core")
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

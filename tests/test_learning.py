@@ -17,6 +17,9 @@ from baselines.learning import Recipe, default_recipe, load_policy, train
 from baselines.scores import ScoreStore
 from ccpp_env.cli import main as ccpp
 
+#: These tests start processes that load the compiled core.
+pytestmark = pytest.mark.usefixtures("compiled_core")
+
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("sb3_contrib")
 

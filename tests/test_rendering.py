@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import ccpp_env
-from ccpp_env import cli
+from ccpp_env.cli import command as cli
 from ccpp_env.envs import rendering
 from ccpp_env.envs.rendering import FrameStatus, ansi_frame, frame_shape, rgb_frame
 from ccpp_env.extras import DependencyNotInstalled

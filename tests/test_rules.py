@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from grids import grid
 
 import ccpp_env
 from ccpp_env.config import ModelConfig
@@ -17,7 +18,11 @@ from ccpp_env.simulation import Simulation
 
 STRATEGIES = list(ccpp_env.PAPER_STRATEGIES)
 #: Every controller of run_trial: the paper's strategies under every regime, and the planner.
-CONTROLLERS = [(s, r) for s in STRATEGIES for r in ccpp_env.REGIMES] + [("tours", "usual")]
+EVERY_CONTROLLER = [(s, r) for s in STRATEGIES for r in ccpp_env.REGIMES] + [("tours", "usual")]
+CONTROLLERS = [
+    *grid(STRATEGIES, ccpp_env.REGIMES),
+    ("tours", "usual"),
+]  # parametrize: the rest slow
 # Small-map settings under which every regime acts within a few thousand ticks.
 SMALL = dict(b_max=90.0, n_range=6, t_check=10, t_wait=5, d_th=2)
 
@@ -72,9 +77,9 @@ def _duty_cycle_energy(sim: Simulation, rest_ticks: np.ndarray) -> float:
     return float(cfg.b_cons * moving.sum())
 
 
-@pytest.mark.parametrize("strategy", STRATEGIES)
-@pytest.mark.parametrize("regime", ccpp_env.REGIMES)
-@pytest.mark.parametrize("return_mode", ["charge", "dock"])
+@pytest.mark.parametrize(
+    ("strategy", "regime", "return_mode"), grid(STRATEGIES, ccpp_env.REGIMES, ["charge", "dock"])
+)
 def test_energy_follows_the_duty_cycle_of_moving_charging_and_resting(
     walled_map, strategy, regime, return_mode
 ):
@@ -147,7 +152,7 @@ def _small_results() -> dict[str, list[float]]:
         "#######\n#xx.yy#\n#.#B#x#\n#y....#\n#######", legend={"x": 0.2, "y": 0.05}, d_req=2.0
     )
     out = {}
-    for strategy, regime in CONTROLLERS:
+    for strategy, regime in EVERY_CONTROLLER:
         config = ModelConfig(strategy=strategy, regime=regime, n_agents=3, **SMALL)
         sim = Simulation(grid, config, seed=4, capacity=10)
         sim.run(400)
@@ -162,7 +167,8 @@ def _small_results() -> dict[str, list[float]]:
 @pytest.mark.filterwarnings("ignore:strategy='tours' needs about")  # a small fleet on purpose
 def test_pure_python_path_gives_the_same_run_as_the_compiled_core():
     code = (
-        "import json\n"
+        "import json, sys\n"
+        "sys.path.insert(0, 'tests')  # where pytest finds grids.py\n"
         "from tests.test_rules import _small_results\n"
         "print(json.dumps(_small_results()))\n"
     )

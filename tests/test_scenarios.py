@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grids import grid
 
 import ccpp_env
 from ccpp_env.bounds import cheapest_energy
@@ -15,7 +16,7 @@ from ccpp_env.simulation import Simulation
 #: Three robots: a big slow battery, the paper's shape scaled down, and a small cheap one.
 MIXED = dict(b_max=(120.0, 90.0, 40.0), b_cons=(4.0, 3.0, 1.0), k_charge=(0.5, 1.0, 2.0))
 SMALL = dict(n_range=6, t_check=10, t_wait=5, d_th=2)
-CONTROLLERS = [(s, r) for s in ccpp_env.PAPER_STRATEGIES for r in ccpp_env.REGIMES]
+CONTROLLERS = grid(ccpp_env.PAPER_STRATEGIES, ccpp_env.REGIMES)
 
 
 @pytest.mark.parametrize(("strategy", "regime"), CONTROLLERS)

@@ -20,6 +20,9 @@ import ccpp_env
 from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid, run_sweep
 from ccpp_env.sweep.runner import run_spec
 
+#: These tests start processes that load the compiled core.
+pytestmark = pytest.mark.usefixtures("compiled_core")
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

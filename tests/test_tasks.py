@@ -17,6 +17,7 @@ import ccpp_env
 from ccpp_env import tasks
 from ccpp_env.bounds import protocol_bound
 from ccpp_env.cli import main
+from ccpp_env.cli.tasks import add_tasks
 from ccpp_env.envs import EnvConfig
 from ccpp_env.maps import parse_map
 from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid
@@ -24,7 +25,6 @@ from ccpp_env.sweep.report import summarize
 from ccpp_env.sweep.runner import run_spec
 from ccpp_env.sweep.spec import expand_tasks
 from ccpp_env.tasks import TINY_MAP, Task, get_task, register_task, run_task, task_names
-from ccpp_env.tasks_cli import add_tasks
 
 TASKS = task_names()
 #: The tasks' fingerprints (their fields and the maps they resolve to). A change here means

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grids import grid
 
 import ccpp_env
 from ccpp_env.config import ModelConfig
@@ -18,7 +19,7 @@ from ccpp_env.planning.rates import MEAN
 from ccpp_env.simulation import Simulation, advance
 
 SMALL = dict(n_range=6, t_check=10, t_wait=5, d_th=2)
-CONTROLLERS = [(s, r) for s in ccpp_env.PAPER_STRATEGIES for r in ccpp_env.REGIMES]
+CONTROLLERS = grid(ccpp_env.PAPER_STRATEGIES, ccpp_env.REGIMES)
 
 
 def rule(found: np.ndarray, last: np.ndarray, mean: float, kappa: float) -> np.ndarray:

@@ -22,7 +22,7 @@ from ccpp_env.core.fields import (
     field_from,
     search_into,
 )
-from ccpp_env.core.jit import inline_kernel, kernel
+from ccpp_env.core.jit import entry, inline_kernel
 
 #: Neighbour slots, in this order: north (row - 1), south, west (col - 1), east.
 NEIGHBOUR_OFFSETS = ((-1, 0), (1, 0), (0, -1), (0, 1))
@@ -63,6 +63,23 @@ class Graph(NamedTuple):
     nearest_base: np.ndarray
     fields: DistanceFields
 
+    def __reduce__(self) -> tuple:
+        """A pickle or copy is read-only like the original.
+
+        numba types a read-only array apart from a writable one, so a writable copy would
+        compile the whole step again.
+        """
+        return _frozen_graph, tuple(self)
+
+
+def _frozen_graph(*fields: object) -> Graph:
+    """The graph of ``fields`` with its arrays read-only (the cache of fields excepted)."""
+    graph = Graph(*fields)  # type: ignore[arg-type]  # the fields of a Graph, in order
+    for array in graph[:-1]:
+        if isinstance(array, np.ndarray):
+            array.flags.writeable = False
+    return graph
+
 
 @inline_kernel
 def distance(graph: Graph, a: int, b: int) -> int:
@@ -98,7 +115,7 @@ def distances_from(graph: Graph, node: int) -> np.ndarray:
     return field_from(graph.fields, graph.neighbours, node)
 
 
-@kernel
+@entry
 def _bfs_table(neighbours: np.ndarray) -> np.ndarray:
     m = neighbours.shape[0]
     table = np.empty((m, m), dtype=np.int16)
@@ -159,6 +176,4 @@ def build_graph(
     if len(bases) > 1:
         to_bases = np.stack([distances_from(graph, b) for b in bases])
         graph = graph._replace(nearest_base=bases[np.argmin(to_bases, axis=0)])
-    for array in (rc, node_index, neighbours, p, p_cells, dist, bases, graph.nearest_base):
-        array.flags.writeable = False
-    return graph
+    return _frozen_graph(*graph)

@@ -1,75 +1,221 @@
-"""The numba tooling of the package: one decorator, record dtypes, and ``borrow``.
+"""The numba tooling of the package: its decorators, the cache, record dtypes, ``borrow``.
+
+Three decorators say how a function is compiled (``docs/performance.md``, "Compiling", has
+the measurements):
+
+- ``entry``: what Python calls on a hot path (a trial's ``advance``, the env's ``run_copies``);
+- ``kernel``: a compiled function of its own, without the wrapper Python would call it by
+  (``Kernel``), called by compiled code;
+- ``inline_kernel``: a ``kernel`` that LLVM inlines into its callers (the functions called
+  per robot and tick, and the planner's steps that take the whole state).
 
 ``error_model="numpy"`` drops the ZeroDivisionError checks that numba otherwise puts around
 every division and modulo: their exception paths keep numba from pruning reference-count
 updates of the state arrays. The configs validate every divisor on construction, so no check
-is lost that could fire. ``cache=True`` stores compiled code (under ``~/.cache/ccpp_env/``, see
-``source_digest``), so only the first run after a change compiles. ``borrow`` removes the
-reference counting of the state arrays inside a compiled entry point (see its docstring).
+is lost that could fire. ``cache=True`` stores compiled code under ``~/.cache/ccpp_env/``, in
+a folder named by ``kernel_digest``, so only the first run after a change of compiled code
+compiles, and it says so (``CompileNotice``). ``borrow`` removes the reference counting of
+the state arrays inside a compiled entry point (see its docstring).
 """
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
+import inspect
+import logging
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
 from numba import njit, types
-from numba.core import cgutils
+from numba.core import cgutils, event
+from numba.core.registry import CPUDispatcher
 from numba.extending import intrinsic, overload
 
 T = TypeVar("T")
 
 
+#: What compiled code is made of: every module of these packages, and these modules (paths
+#: under ``ccpp_env/``). ``tests/test_architecture.py`` checks that every module defining a
+#: compiled function is here, and that these modules import no other module of the package.
+KERNEL_PACKAGES = ("core", "planning")
+KERNEL_MODULES = ("envs/copies.py", "envs/observations.py")
+
+_ROOT = Path(__file__).resolve().parents[1]
+
+
+def kernel_sources() -> list[Path]:
+    """The source files of the compiled code, in a fixed order."""
+    files = [path for package in KERNEL_PACKAGES for path in (_ROOT / package).rglob("*.py")]
+    return sorted({*files, *(_ROOT / module for module in KERNEL_MODULES)})
+
+
+def _code_without_docstrings(source: str) -> str:
+    """The module's syntax tree, docstrings left out: what an edit of code changes."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (
+            isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
+            body[0] = ast.Pass()
+    return ast.dump(tree)
+
+
 @functools.lru_cache(maxsize=1)
-def source_digest() -> str:
-    """A hash of every source file of the package.
+def kernel_digest() -> str:
+    """A hash of the code of ``kernel_sources()``: the numba cache's folder name.
 
     numba keys a cached function on its own file only, so a change in a function it calls
-    from another file would leave stale machine code behind. Caching under a directory named
-    by this hash makes any change to the package start from a clean cache.
+    from another file would leave stale machine code behind. Caching under a folder named by
+    this hash makes a change to any compiled code start from a clean cache, while an edit of
+    the env's Python side, the CLI, the sweeps, the baselines or any docstring or comment
+    keeps it.
     """
-    root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(path.relative_to(root).as_posix().encode())
+    for path in kernel_sources():
+        digest.update(path.relative_to(_ROOT).as_posix().encode())
+        digest.update(_code_without_docstrings(path.read_text()).encode())
+    return digest.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=1)
+def source_digest() -> str:
+    """A hash of every source file of the package: the code a trial ran (``code_version``)."""
+    digest = hashlib.sha256()
+    for path in sorted(_ROOT.rglob("*.py")):
+        digest.update(path.relative_to(_ROOT).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
 if not os.environ.get("NUMBA_CACHE_DIR"):  # a user's choice wins
     _cache_home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    _cache_dir = _cache_home / "ccpp_env" / f"numba-{source_digest()}"
+    _cache_dir = _cache_home / "ccpp_env" / f"numba-{kernel_digest()}"
     numba.config.CACHE_DIR = str(_cache_dir)  # type: ignore[attr-defined]  # set at import
 
 
-def is_compiled() -> bool:
-    """Whether numba's cache holds compiled code of these sources (a first run compiles)."""
-    folder = Path(numba.config.CACHE_DIR)  # type: ignore[attr-defined]
-    return folder.is_dir() and any(folder.rglob("*.nbi"))
+#: The functions Python calls first, what each is, and about how many seconds each takes to
+#: compile from an empty cache on 2 cores (``benchmarks/compile_time.py``).
+ANNOUNCED = {
+    "advance": ("the simulation's tick loop", 120),
+    "run_copies": ("the env's reset and step", 30),
+}
 
 
-def announce_compilation(stream: Any = None) -> bool:
-    """Say once, on ``stream`` (stderr), that a first run compiles; True if it will."""
-    import sys
+class CompileNotice(event.Listener):
+    """One line on the ``ccpp_env`` logger when a function of ``ANNOUNCED`` compiles.
 
-    if is_compiled():
-        return False
-    print("compiling the simulation core (first run only, about a minute; later runs load it "
-          f"from {numba.config.CACHE_DIR})", file=stream or sys.stderr, flush=True)  # type: ignore[attr-defined]  # fmt: skip
-    return True
+    numba reports a compile only on a cache miss, so the line appears on the first run after
+    an install or a change of the compiled code, whichever call started it (a library call,
+    the env, the CLI), and never when the cache is loaded. ``logging`` shows it on stderr
+    unless the application configures the ``ccpp_env`` logger otherwise.
+    """
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.announced: list[str] = []  # the functions announced in this process
+
+    def on_start(self, event_: event.Event) -> None:
+        """Announce an outermost compile of an announced function."""
+        self.depth += 1
+        function = getattr(event_.data["dispatcher"], "py_func", None)
+        name = getattr(function, "__name__", "")
+        if self.depth == 1 and name in ANNOUNCED and function.__module__.startswith("ccpp_env"):
+            what, seconds = ANNOUNCED[name]
+            self.announced.append(name)
+            logging.getLogger("ccpp_env").warning(
+                "ccpp_env: compiling %s (%s), once per version of the code: about %d s on 2 "
+                "cores; later runs load it from %s", what, name, seconds,
+                numba.config.CACHE_DIR,  # type: ignore[attr-defined]
+            )  # fmt: skip
+
+    def on_end(self, event_: event.Event) -> None:
+        """Close one level of a (nested) compile."""
+        self.depth -= 1
 
 
-#: Decorator for a compiled function of the core or the planners.
-kernel = njit(cache=True, error_model="numpy", nogil=True)
-#: For small functions called per agent and tick: LLVM inlines them into their caller (measured
-#: 20-30% faster trials than plain calls).
-inline_kernel = njit(cache=True, error_model="numpy", nogil=True, forceinline=True)
+NOTICE = CompileNotice()
+event.register("numba:compile", NOTICE)
+
+
+#: The options of every compiled function of the package.
+_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "nogil": True}
+
+
+class Kernel(CPUDispatcher):
+    """A compiled function without a CPython wrapper, called directly by compiled callers.
+
+    numba gives every compiled function a wrapper that unboxes its arguments from Python
+    objects, whether Python ever calls it or not. For a function of ``(static, episode)``
+    that is some 120 arrays to unbox: about 2 s of code generation a function, most of a cold
+    compile of the whole core (measured by ``benchmarks/compile_time.py``). A kernel has no
+    wrapper; a call from Python goes through a small entry function compiled (and cached) on
+    the first such call, so every kernel can still be called and tested from Python.
+    Functions that Python calls on a hot path are declared with ``entry`` instead.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        """Call the kernel from Python (through its entry function)."""
+        caller = self.__dict__.get("_python_entry")
+        if caller is None:
+            caller = self.__dict__["_python_entry"] = _python_entry(self)
+        if kwargs or len(args) != self.py_func.__code__.co_argcount:
+            bound = inspect.signature(self.py_func).bind(*args, **kwargs)
+            bound.apply_defaults()  # the same argument types however the call is spelled
+            args = bound.args
+        return caller(*args)
+
+
+def _python_entry(kernel: Kernel) -> Any:
+    """A compiled function with a CPython wrapper that calls ``kernel``.
+
+    It is defined as if in the kernel's own source file (same module, a line of its own), so
+    numba caches it beside the kernel and drops it when that file changes.
+    """
+    function = kernel.py_func
+    name = f"{function.__name__}__from_python"
+    source = "\n" * (function.__code__.co_firstlineno - 1)
+    source += f"def {name}(*args):\n    return KERNEL(*args)\n"
+    namespace: dict[str, Any] = {"KERNEL": kernel, "__name__": function.__module__}
+    exec(compile(source, inspect.getsourcefile(function) or "<kernel>", "exec"), namespace)
+    return njit(**_OPTIONS)(namespace[name])
+
+
+def _kernel(function: Callable[..., Any], **options: Any) -> Any:
+    wrapperless: dict[str, Any] = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+    dispatcher = njit(**wrapperless, **_OPTIONS, **options)(function)
+    if isinstance(dispatcher, CPUDispatcher):  # not so under NUMBA_DISABLE_JIT=1
+        dispatcher.__class__ = Kernel
+    return dispatcher
+
+
+def kernel(function: Callable[..., Any]) -> Any:
+    """Decorator for a compiled function of the core or the planners (a ``Kernel``)."""
+    return _kernel(function)
+
+
+def inline_kernel(function: Callable[..., Any]) -> Any:
+    """A ``kernel`` LLVM inlines into its callers.
+
+    For the functions called per agent and tick: calls of the state tuples flatten hundreds
+    of scalars, so the core runs many times faster with them inlined (``docs/performance.md``).
+    """
+    return _kernel(function, forceinline=True)
+
+
+#: Decorator for a compiled function that Python calls on a hot path (a trial's ``advance``,
+#: the env's ``run_copies``): a plain numba function, with its CPython wrapper.
+entry = njit(**_OPTIONS)
 
 
 def record_dtype(fields: list[tuple[str, type]]) -> np.dtype:

@@ -1,11 +1,15 @@
-"""Copies of the env's episode, and the one compiled call that steps any number of them.
+"""Copies of the env's episode, and the one compiled call that starts and steps them.
+
+``run_copies`` is the env's only compiled entry: its reset and its step, in both action
+modes; the env steps a batch of one, the vector env a batch of K. Every compiled caller of
+the tick loop ``advance`` holds a copy of its machine code (numba links callees into each
+caller), so one entry rather than one per phase halves what the env's first step compiles.
 
 A compiled call pays a price to take in its arguments: numba types a tuple of arrays by
 walking it in Python at every call (about 20 us for the few dozen state arrays of one
 copy, measured on map b), more than a tick of 20 robots costs. A numba typed list is typed by
-a tag instead, so ``CopyBatch`` keeps the constants and every copy in typed lists and
-``step_copies`` steps them all in one call: the env steps a batch of one, the vector env a
-batch of K. The lists hold the same arrays as the ``EnvCopy`` tuples of the envs.
+a tag instead, so ``CopyBatch`` keeps the constants and every copy in typed lists. The lists
+hold the same arrays as the ``EnvCopy`` tuples of the envs.
 """
 
 from __future__ import annotations
@@ -18,12 +22,13 @@ import numpy as np
 from numba.typed import List
 
 from ccpp_env.core.dirt import REMAINING
-from ccpp_env.core.jit import kernel
+from ccpp_env.core.jit import entry, kernel
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
 from ccpp_env.planning.codes import NO_CHOICE, Action, Choice, Controller, Gain, Mode, Trip
 from ccpp_env.planning.decisions import fill_choice_masks
+from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.moves import fill_move_masks
-from ccpp_env.simulation import Episode, Static, advance
+from ccpp_env.planning.tick import advance
 
 
 class Flag(IntEnum):
@@ -36,6 +41,13 @@ class Flag(IntEnum):
 
 
 N_FLAGS = len(Flag)
+
+
+class Phase(IntEnum):
+    """What ``run_copies`` does with its copies."""
+
+    START = 0  #: from tick 0 to the first observation (strategy mode: the first decisions)
+    STEP = 1  #: the env's step: take the actions, play, reward, observe
 
 
 class Status(IntEnum):
@@ -127,15 +139,6 @@ def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
             copy.observations, one_tick, not sim.params.known_p)  # fmt: skip
 
 
-@kernel
-def start_copy(statics: Sequence[EnvStatic], copies: Sequence[EnvCopy], k: int) -> None:
-    """Copy k at tick 0: in strategy mode play on to the first decisions; observe."""
-    static, copy = statics[0], copies[k]
-    if static.sim.params.controller != Controller.MOVES:
-        advance(static.sim, copy.episode, copy.rng, 1)  # every robot decides at tick 1
-    observe_copy(static, copy, False)
-
-
 #: The largest float. A reward beyond it is held there, so that every reward is finite: the
 #: excess D_t / D_req - 1 overflows to inf under a subnormal D_req, and a huge price overflows.
 FLOAT_MAX = float(np.finfo(np.float64).max)
@@ -162,34 +165,70 @@ def _reward(params: RewardParams, gains: np.ndarray, rewards: np.ndarray) -> Non
         rewards[:] = _saturate(total / rewards.shape[0])
 
 
-@kernel
-def step_copies(
+@entry
+def run_copies(
     statics: Sequence[EnvStatic],
     copies: Sequence[EnvCopy],
     actions: np.ndarray,
     played: np.ndarray,
+    phase: int,
+    only: int,
 ) -> None:
-    """Step every copy k with ``actions[k]`` (n,), then observe it; out of range is action 0.
+    """Do ``phase`` (a ``Phase``) to every copy k, or to copy ``only`` alone if it is >= 0.
 
-    In move mode a step is one tick; in strategy mode the awaiting robots take their
-    choices and the copy plays on to the next decision, within the episode's ``max_ticks``.
-    ``played[k]`` gets the ticks played and each copy's ``control.gains`` their gains.
+    ``START`` brings a copy from tick 0 to its first observation (in strategy mode it plays
+    tick 1, where every robot decides). ``STEP`` takes ``actions[k]`` (n,), out of range as
+    action 0: in move mode a step is one tick; in strategy mode the awaiting robots take
+    their choices and the copy plays on to the next decision, within the episode's
+    ``max_ticks``. ``played[k]`` gets the ticks played, each copy's ``control.gains`` their
+    gains.
     """
     static = statics[0]
     moves = static.sim.params.controller == Controller.MOVES
     for k in range(len(copies)):
+        if only >= 0 and k != only:
+            continue
         copy = copies[k]
-        control, planners = copy.episode.control, copy.episode.fleet.planners
-        for i in range(planners.shape[0]):
-            action = actions[k, i]
-            if action < 0 or action >= N_ACTIONS:
-                action = 0  # out of range: STAY or NOOP
-            control.choices[i] = action if moves or planners[i].awaiting else NO_CHOICE
-        control.gains[:] = 0.0
-        ticks = 1 if moves else static.max_ticks - copy.episode.world.clock[0]
-        played[k] = advance(static.sim, copy.episode, copy.rng, ticks)[0]
-        _reward(static.reward, control.gains, copy.rewards)
-        observe_copy(static, copy, moves)
+        episode = copy.episode
+        if phase == Phase.START:
+            wanted = 1  # strategy mode: every robot decides at tick 1 (move mode: no tick)
+        else:
+            control, planners = episode.control, episode.fleet.planners
+            for i in range(planners.shape[0]):
+                action = actions[k, i]
+                if action < 0 or action >= N_ACTIONS:
+                    action = 0  # out of range: STAY or NOOP
+                control.choices[i] = action if moves or planners[i].awaiting else NO_CHOICE
+            control.gains[:] = 0.0
+            wanted = 1 if moves else static.max_ticks - episode.world.clock[0]
+        # advance completes an open tick (robots awaiting choices) even when wanted is 0
+        plays = phase == Phase.STEP or not moves
+        played[k] = advance(static.sim, episode, copy.rng, wanted)[0] if plays else 0
+        if phase == Phase.STEP:
+            _reward(static.reward, episode.control.gains, copy.rewards)
+        observe_copy(static, copy, moves and phase == Phase.STEP)
+
+
+def new_copy(
+    episode: Episode,
+    rng: np.random.Generator,
+    obs_rng: np.random.Generator,
+    coarse_map: CoarseMap,
+    n_observations: int,
+) -> EnvCopy:
+    """A copy of ``episode`` whose robots observe ``n_observations`` values each."""
+    n = episode.world.agents.shape[0]
+    return EnvCopy(
+        episode=episode,
+        rng=rng,
+        obs_rng=obs_rng,
+        coarse_map=coarse_map,
+        observations=np.zeros((n, n_observations), dtype=np.float32),
+        masks=np.zeros((n, N_ACTIONS), dtype=np.int8),
+        flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
+        rewards=np.zeros(n),
+        status=np.zeros(N_STATUS, dtype=np.int64),
+    )
 
 
 class CopyBatch:
@@ -211,7 +250,7 @@ class CopyBatch:
 
     def start(self, k: int) -> None:
         """Bring copy k from tick 0 to its first observation."""
-        start_copy(self._statics, self._copies, k)
+        run_copies(self._statics, self._copies, _NO_ACTIONS, self._played, Phase.START, k)
 
     def step(self, actions: np.ndarray) -> np.ndarray:
         """Step every copy with ``actions`` (K, n); an action out of range counts as 0.
@@ -219,5 +258,9 @@ class CopyBatch:
         Returns:
             The ticks each copy played (K,), an array reused by the next call.
         """
-        step_copies(self._statics, self._copies, actions, self._played)
+        run_copies(self._statics, self._copies, actions, self._played, Phase.STEP, -1)
         return self._played
+
+
+#: The actions of a call that takes none (every call passes the same array type).
+_NO_ACTIONS = np.zeros((0, 0), dtype=np.int64)

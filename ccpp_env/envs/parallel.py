@@ -17,13 +17,12 @@ from ccpp_env.core.graph import build_graph
 from ccpp_env.envs.config import RENDER_MODES, EnvConfig, split_env_arguments
 from ccpp_env.envs.copies import (
     FLOAT_MAX,
-    N_FLAGS,
-    N_STATUS,
     CopyBatch,
     EnvCopy,
     EnvStatic,
     RewardParams,
     Status,
+    new_copy,
 )
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import FrameStatus, ansi_frame, rgb_frame
@@ -353,21 +352,17 @@ class CCPPEnv(ParallelEnv):
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
             self._obs_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
-        n, static = self.config.n_agents, self._static
+        static = self._static
         episode = new_episode(static.sim, self.config, self._rng, self._capacity)
         if self._warm_static is not None:
             episode = warm_start(self._warm_static, episode, self._rng, self.start_tick,
                                  self.config, self._capacity, free_patrols=self._moves)  # fmt: skip
-        self._copy = EnvCopy(
-            episode=episode,
-            rng=self._rng,
-            obs_rng=self._rng if self._moves else self._obs_rng,  # move mode: one generator
-            coarse_map=init_coarse_map(self.graph, self.env_config.coarse_size, episode.rates.p),
-            observations=np.zeros((n, self._obs_size), dtype=np.float32),
-            masks=np.zeros((n, self.n_actions), dtype=np.int8),
-            flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
-            rewards=np.zeros(n),
-            status=np.zeros(N_STATUS, dtype=np.int64),
+        self._copy = new_copy(
+            episode,
+            self._rng,
+            self._rng if self._moves else self._obs_rng,  # move mode: one generator
+            init_coarse_map(self.graph, self.env_config.coarse_size, episode.rates.p),
+            self._obs_size,
         )
         self._batch = CopyBatch(static, [self._copy])
         self._batch.start(0)

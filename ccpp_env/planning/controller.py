@@ -194,7 +194,8 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
         plan_moves(now, graph, episode.rates.p, world, fleet, control, params, rng)
         return 0
     if params.controller == Controller.TOURS:
-        plan_tours(t, now, graph, static.routes, episode.crews, world, fleet, control, params, rng)
+        plan_tours(t, now, graph, episode.rates.p, static.routes, episode.crews, world, fleet,
+                   control, params, rng)  # fmt: skip
         return 0
     n_awaiting = 0
     for i in range(world.agents.shape[0]):

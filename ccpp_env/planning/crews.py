@@ -171,6 +171,7 @@ def plan_tours(
     t: int,
     now: int,
     graph: Graph,
+    p: np.ndarray,
     routes: Routes,
     crews: Crews,
     world: World,
@@ -179,7 +180,11 @@ def plan_tours(
     params: PlanParams,
     rng: np.random.Generator,
 ) -> None:
-    """Plan tick t of every robot into ``control.kinds`` and ``control.nodes`` (module doc)."""
+    """Plan tick t of every robot into ``control.kinds`` and ``control.nodes`` (module doc).
+
+    ``p`` is the P_v the planners read (``Episode.rates.p``: the map's, as tours asks
+    ``known_p``).
+    """
     base, b_cons = graph.base, params.b_cons
     for k in range(crews.crew.shape[0]):  # 1. handovers
         r = crews.relief[k]
@@ -199,9 +204,7 @@ def plan_tours(
         if role == Role.CREW:
             target = cursor_node(routes, crews.slot[i], t)
             if not within_one_move(graph, pos, target):  # behind its cursor
-                target = next_step(
-                    graph, graph.p, world.t_visit, now, pos, target, params.path_rule, rng
-                )
+                target = next_step(graph, p, world.t_visit, now, pos, target, params.path_rule, rng)
             spend = b_cons if target != pos else 0.0
             if agent.battery - spend >= b_cons * distance(graph, target, base):
                 control.nodes[i] = target
@@ -215,8 +218,8 @@ def plan_tours(
                 planner.mode = Mode.CHARGING
                 role = Role.AT_BASE
             else:
-                control.nodes[i] = next_step(  # tours plans with the map's P (known_p)
-                    graph, graph.p, world.t_visit, now, pos, goal, params.path_rule, rng
+                control.nodes[i] = next_step(
+                    graph, p, world.t_visit, now, pos, goal, params.path_rule, rng
                 )
                 continue
         if role == Role.AT_BASE:  # charge; a full robot goes on charging: it stays full

@@ -13,12 +13,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
-import ccpp_env
 from ccpp_env.checks import check_choice, check_int
 from ccpp_env.extras import require
 from ccpp_env.sweep.spec import TrialSpec
 from ccpp_env.sweep.store import ResultStore, code_version
-from ccpp_env.trial import TrialResult
+from ccpp_env.trial import TrialResult, run_trial
 
 BACKENDS = ("local", "ray")
 T = TypeVar("T")
@@ -41,7 +40,7 @@ class SweepSummary:
 
 def run_spec(spec: TrialSpec) -> TrialResult:
     """Run one trial (in a worker)."""
-    return ccpp_env.run_trial(**spec.run_kwargs())
+    return run_trial(**spec.run_kwargs())
 
 
 def run_sweep(

@@ -20,6 +20,7 @@ from ccpp_env.config import (
     ModelConfig,
 )
 from ccpp_env.maps import MAP_NAMES, resolve_map
+from ccpp_env.tasks import get_task
 
 
 @dataclass(frozen=True)
@@ -171,8 +172,6 @@ def expand_tasks(
     A task's trial is keyed by what it runs, not by the task's name: a paper task's trials
     are those of its map (``expand_grid``) with the same options.
     """
-    from ccpp_env.tasks import get_task
-
     chosen = [get_task(name) for name in (tasks.split(",") if isinstance(tasks, str) else tasks)]
     specs = []
     for task in chosen:

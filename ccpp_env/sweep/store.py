@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-import ccpp_env
+from ccpp_env import __version__
 from ccpp_env.core.jit import source_digest
 from ccpp_env.sweep.spec import TrialSpec
 from ccpp_env.trial import TrialResult
@@ -72,7 +72,7 @@ CLAIM_LIFETIME = 6 * 3600.0
 
 def code_version() -> str:
     """The package's version and a hash of its sources (the numba cache's): what ran a trial."""
-    return f"{ccpp_env.__version__}+{source_digest()}"
+    return f"{__version__}+{source_digest()}"
 
 
 class ResultStore:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ccpp_env.cli_options import (
+from ccpp_env.cli.options import (
     SEEDS_HELP,
     UsageError,
     model_option_specs,

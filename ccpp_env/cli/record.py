@@ -17,9 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.cli_options import UsageError, add_model_options, model_options
+from ccpp_env.cli.options import UsageError, add_model_options, model_options
 from ccpp_env.config import ModelConfig
-from ccpp_env.core.jit import announce_compilation
 from ccpp_env.envs.parallel import CCPPEnv
 from ccpp_env.envs.recording import check_animation_path, save_animation
 from ccpp_env.envs.rendering import FrameStatus, frame_shape, rgb_frame
@@ -140,7 +139,6 @@ def record_command(args: argparse.Namespace) -> int:
                          agents["position"], battery, cell, status=status, text=text)  # fmt: skip
 
     play = _scripted if args.policy == "scripted" else _random
-    announce_compilation()
     frames = list(play(grid_map, options, seed, ticks, every, draw))
     path.parent.mkdir(parents=True, exist_ok=True)
     save_animation(frames, path, fps)

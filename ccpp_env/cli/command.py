@@ -24,20 +24,20 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from ccpp_env.cli_options import (
+from ccpp_env.cli.compile import add_compile
+from ccpp_env.cli.diagnose import add_diagnose
+from ccpp_env.cli.options import (
     UsageError,
     add_model_options,
     model_options,
     split_assignment,
     window_of,
 )
-from ccpp_env.core.jit import announce_compilation
-from ccpp_env.diagnostics import add_diagnose
+from ccpp_env.cli.record import add_record
+from ccpp_env.cli.sweep import add_report, add_sweep
+from ccpp_env.cli.tasks import add_tasks
 from ccpp_env.extras import DependencyNotInstalled
 from ccpp_env.maps import MAP_NAMES
-from ccpp_env.record import add_record
-from ccpp_env.sweep.cli import add_report, add_sweep
-from ccpp_env.tasks_cli import add_tasks
 from ccpp_env.trial import default_warmup, run_trial
 
 
@@ -150,6 +150,7 @@ COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     add_diagnose,
     add_record,
     add_tasks,
+    add_compile,
 )
 #: Entry-point group through which other packages contribute subcommands (the baselines
 #: contribute ``train`` and ``evaluate``): each entry point is an ``add_<name>`` function.
@@ -177,16 +178,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: The commands that run the simulation core (a first run compiles it).
-SIMULATING = frozenset({"run", "sweep", "evaluate", "train", "diagnose"})
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``ccpp`` command line; return the exit code (2 for a bad command line)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        if getattr(args, "command", None) in SIMULATING:
-            announce_compilation()
         return int(args.handler(args))
     except SystemExit as exit_:  # argparse: --help (0) or a usage error (2, already printed)
         return exit_.code if isinstance(exit_.code, int) else 2
@@ -211,7 +207,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"ccpp: error: out of memory ({error or 'an allocation failed'}); use fewer "
               "ticks, robots or workers", file=sys.stderr)  # fmt: skip
         return 1
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -14,7 +14,7 @@ import types
 import typing
 from typing import Any
 
-from ccpp_env.cli_args import FALSE_WORDS, TRUE_WORDS, field_docs
+from ccpp_env.cli.args import FALSE_WORDS, TRUE_WORDS, field_docs
 from ccpp_env.config import CHOICES, ModelConfig
 
 #: Extra spellings of model options (``--agents`` as in ``run_trial(n_agents=...)``).

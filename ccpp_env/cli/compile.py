@@ -1,0 +1,87 @@
+"""``ccpp compile``: compile (or load) the simulation and the env's step ahead of a first run.
+
+numba compiles the package's code on its first call after an install or a change of the
+compiled code and caches it (``docs/performance.md``). ``ccpp compile`` makes that call now,
+for a trial and for the env's reset and step in both action modes, and prints what each
+took: a build step (a container image, a CI job, ``make test``) runs it once so that no test
+or user waits later.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+#: What ``warm`` runs, in order: (what, the call).
+STEPS: tuple[tuple[str, str], ...] = (
+    ("a trial (every scripted strategy and tours)", "trial"),
+    ("the env's reset and step, move mode", "move"),
+    ("the env's reset and step, strategy mode", "strategy"),
+)
+
+
+def _trial() -> None:
+    from ccpp_env.trial import run_trial
+
+    run_trial("d", "amtds-esc", "both", ticks=200, seed=0)
+
+
+def _env(mode: str) -> Callable[[], None]:
+    def play() -> None:
+        from ccpp_env.ccpp_v0 import parallel_env
+
+        env = parallel_env(map_name="d", action_mode=mode, max_cycles=20)
+        observations, _ = env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        while env.agents:  # random legal actions, so robots move
+            actions = {
+                agent: int(rng.choice(np.flatnonzero(observations[agent]["action_mask"])))
+                for agent in env.agents
+            }
+            observations, *_ = env.step(actions)
+
+    return play
+
+
+def warm(report: Callable[[str, float], None] | None = None) -> float:
+    """Compile or load every step of ``STEPS``; ``report(what, seconds)`` after each.
+
+    Returns:
+        The seconds it all took.
+    """
+    calls = {"trial": _trial, "move": _env("move"), "strategy": _env("strategy")}
+    total = 0.0
+    for what, key in STEPS:
+        start = time.perf_counter()
+        calls[key]()
+        seconds = time.perf_counter() - start
+        total += seconds
+        if report is not None:
+            report(what, seconds)
+    return total
+
+
+def add_compile(commands: argparse._SubParsersAction) -> None:
+    """``ccpp compile``: compile (or load from the cache) what a first run calls."""
+    parser = commands.add_parser(
+        "compile",
+        help="compile (or load from the cache) the simulation and the env's step",
+        description="Compile, or load from numba's cache, what a first trial and a first env "
+        "step call, and print the seconds of each: a few when the cache holds them.",
+    )
+    parser.set_defaults(handler=compile_command)
+
+
+def compile_command(args: argparse.Namespace) -> int:
+    """Run ``warm`` and print a line per step."""
+    import numba
+
+    def report(what: str, seconds: float) -> None:
+        print(f"{what}: {seconds:.1f} s", flush=True)
+
+    total = warm(report)
+    print(f"done in {total:.1f} s; cache: {numba.config.CACHE_DIR}")  # type: ignore[attr-defined]
+    return 0
