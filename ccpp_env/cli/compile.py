@@ -17,7 +17,7 @@ import numpy as np
 
 #: What ``warm`` runs, in order: (what, the call).
 STEPS: tuple[tuple[str, str], ...] = (
-    ("a trial (every scripted strategy and tours)", "trial"),
+    ("a trial (one compile serves every controller of run_trial)", "trial"),
     ("the env's reset and step, move mode", "move"),
     ("the env's reset and step, strategy mode", "strategy"),
 )
