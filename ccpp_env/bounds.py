@@ -38,7 +38,7 @@ import numpy.typing as npt
 from ccpp_env.checks import check_bool, check_choice, check_int, check_number
 from ccpp_env.config import ModelConfig
 from ccpp_env.maps.grid_map import GridMap
-from ccpp_env.maps.resolve import resolve_map
+from ccpp_env.maps.resolve import resolve_map, resolve_requirement
 
 #: The bounds ``energy_lower_bound`` derives, loosest first.
 BOUND_KINDS = ("visit_rate", "base_trips")
@@ -147,7 +147,7 @@ def energy_lower_bound(
             "batteries: only kind='visit_rate' without standing covers one"
         )
     if d_req is None:
-        d_req = config.d_req if config.d_req is not None else grid.d_req
+        d_req = resolve_requirement(config.d_req, grid)
     if d_req is None:
         raise ValueError(f"d_req=None: map {grid.name!r} has no D_req; give d_req (> 0)")
     check_number("d_req", d_req, minimum=0, above=True)

@@ -20,7 +20,7 @@ from ccpp_env.core.graph import Graph, build_graph, distances_from
 from ccpp_env.core.metrics import close_window, init_metrics
 from ccpp_env.core.visit_order import init_visit_order
 from ccpp_env.core.world import Battery, init_world
-from ccpp_env.maps import GridMap
+from ccpp_env.maps import GridMap, resolve_requirement
 from ccpp_env.planning.codes import Controller, Mode, Trip
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
@@ -277,7 +277,7 @@ class Simulation:
         capacity: int,
         check_capacity: int = 0,
     ) -> None:
-        d_req = config.d_req if config.d_req is not None else grid_map.d_req
+        d_req = resolve_requirement(config.d_req, grid_map)
         if config.needs_requirement and d_req is None:
             what = "strategy='tours'" if config.strategy == "tours" else f"regime={config.regime!r}"
             raise ValueError(

@@ -179,3 +179,16 @@ def test_the_env_and_tasks_are_registered_whichever_is_imported_first(first):
         "            pettingzoo.spec(kind, env_id)\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_static_and_episode_are_read_by_name_never_unpacked():
+    unpacked = []
+    for module in MODULES:
+        for node in ast.walk(ast.parse((REPO / module).read_text())):
+            if (
+                isinstance(node, ast.Assign)
+                and isinstance(node.targets[0], ast.Tuple)
+                and re.search(r"(^|\.)(static|episode|sim)$", ast.unparse(node.value))
+            ):
+                unpacked.append(f"{module}:{node.lineno}")
+    assert not unpacked, f"Static or Episode unpacked by position at {unpacked}"

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import ccpp_env
 from ccpp_env.maps import (
     D_REQ,
     LAYOUTS,
@@ -352,3 +353,14 @@ def test_gridmap_constructor_validates():
     copy = GridMap(**{**fields, "p_grid": source})
     source[0, 1] = 0.9
     assert copy.p_grid[0, 1] == FLOOR
+
+
+def test_the_requirement_is_the_given_one_else_the_maps():
+    from ccpp_env.maps import resolve_requirement
+
+    paper, custom = ccpp_env.get_map("d"), ccpp_env.parse_map("#####\n#.B.#\n#####")
+    assert resolve_requirement(None, paper) == paper.d_req == 110.0
+    assert resolve_requirement(7.5, paper) == 7.5
+    assert resolve_requirement(None, custom) is None
+    assert ccpp_env.parallel_env(map_name="d", d_req=2.5).d_req == 2.5
+    assert ccpp_env.parallel_env(map_str="#####\n#.B.#\n#####").d_req is None

@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from ccpp_env.maps import resolve_requirement
 from ccpp_env.tasks import get_task, task_names
 
 
@@ -29,7 +30,7 @@ def rows() -> list[dict[str, Any]]:
         options = {**task.model_options, **task.env_options}
         table.append({
             "task": task.id, "map": task.map_label, "robots": task.n_agents,
-            "d_req": task.d_req if task.d_req is not None else task.grid_map().d_req,
+            "d_req": resolve_requirement(task.d_req, task.grid_map()),
             "options": ", ".join(f"{k}={v}" for k, v in options.items()) or "-",
             "description": task.description,
         })  # fmt: skip

@@ -26,7 +26,7 @@ from ccpp_env.envs.copies import (
 )
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import FrameStatus, ansi_frame, rgb_frame
-from ccpp_env.maps import resolve_map
+from ccpp_env.maps import resolve_map, resolve_requirement
 from ccpp_env.planning.codes import Action, Choice, Controller, Gain
 from ccpp_env.planning.presence import FOREVER, Presence
 from ccpp_env.simulation import Episode, build_static, new_episode, warm_start
@@ -226,7 +226,7 @@ class CCPPEnv(ParallelEnv):
         self.grid_map = resolve_map(**map_arguments)
         batteries = "staggered" if s.start == "staggered" else "full"
         self.config = ModelConfig.from_options(**model_options, initial_battery=batteries)
-        self.d_req = self.config.d_req if self.config.d_req is not None else self.grid_map.d_req
+        self.d_req = resolve_requirement(self.config.d_req, self.grid_map)
         self.render_mode = s.render_mode
         self.action_mode: str = s.action_mode
         self.max_cycles: int = s.max_cycles

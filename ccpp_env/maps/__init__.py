@@ -28,7 +28,7 @@ from ccpp_env.maps.layouts import (
     wall_layout,
 )
 from ccpp_env.maps.legend import DEFAULT_BASE_P, LEGEND, merge_legend
-from ccpp_env.maps.resolve import resolve_map
+from ccpp_env.maps.resolve import resolve_map, resolve_requirement
 
 __all__ = [
     "D_REQ",
@@ -46,6 +46,7 @@ __all__ = [
     "merge_legend",
     "parse_map",
     "resolve_map",
+    "resolve_requirement",
     "uniform_layout",
     "wall_and_blocks_layout",
     "wall_layout",

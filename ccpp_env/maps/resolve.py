@@ -50,3 +50,12 @@ def resolve_map(
             raise ValueError("map_options apply to the paper maps, not to a GridMap")
         return map_name
     return get_map("b" if map_name is None else map_name, **dict(map_options or {}))
+
+
+def resolve_requirement(d_req: float | None, grid_map: GridMap) -> float | None:
+    """The D_req of a run on ``grid_map``: ``d_req`` if given, else the map's (None: none).
+
+    The one place that decides it: ``run_trial``, the env, the bounds and the task table all
+    ask here.
+    """
+    return d_req if d_req is not None else grid_map.d_req

@@ -167,7 +167,7 @@ def scripted_decision(
     """
     if pending == Check.DOCK_NOW:
         return -1, -1, Check.DOCK
-    graph, rows, params, _, _ = static
+    graph, rows, params = static.graph, static.rows, static.params
     world, order, fleet = episode.world, episode.order, episode.fleet
     agent, planner = world.agents[i], fleet.planners[i]
     strategy = params.controller
@@ -281,7 +281,7 @@ def external_target(
     A ``preset`` target (>= 0) is one the caller already chose with this strategy (to test
     Wait on it first, as the paper's agent does); else the strategy chooses now.
     """
-    graph, rows, params, _, _ = static
+    graph, rows, params = static.graph, static.rows, static.params
     world = episode.world
     agent, planner = world.agents[i], episode.fleet.planners[i]
     if choice == Choice.RETURN:

@@ -36,8 +36,9 @@ def advance(
         (ticks completed, agents awaiting a choice).
     """
     static, episode, rng = borrow(static), borrow(episode), borrow(rng)
-    graph, rows, params, _, events = static
-    world, dirt, order, fleet, metrics, control, _, _, rates = episode
+    params, events = static.params, static.events
+    world, dirt, order, fleet = episode.world, episode.dirt, episode.order, episode.fleet
+    metrics, control, rates = episode.metrics, episode.control, episode.rates
     played = 0
     while True:
         t = world.clock[0] + 1
