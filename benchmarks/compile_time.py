@@ -15,8 +15,8 @@ is reused) and, where it says "cold", with a fresh, empty numba cache folder:
   each mode, after a trial compiled in the same cache (what a user who ran a trial waits);
 - ``vector env``: the first step of ``CCPPVecEnv`` (4 copies, move mode) after the env;
 - ``pickled env``: the first step of a pickled and restored env, in a warm cache;
-- ``edited cli.py``: the first trial after appending a function to a copy of the package's
-  ``cli.py`` (not compiled code): it should load the cache, not compile;
+- ``edited command line``: the first trial after appending a function to a copy of the
+  package's command-line module (not compiled code): it should load the cache, not compile;
 - ``warm trial``: the first trial in a process whose cache is warm (the load alone).
 
 Each row prints the seconds of the call itself and of the whole process (import included).
@@ -173,9 +173,12 @@ def main(argv: list[str] | None = None) -> int:
         shutil.copytree(source / "ccpp_env", copy / "ccpp_env")
         edited = folder / "edited"
         measure(TRIAL.format(map=args.map, strategy="r"), edited, copy)
-        with open(copy / "ccpp_env" / "cli.py", "a") as cli:
+        command = copy / "ccpp_env" / "cli" / "command.py"
+        if not command.exists():  # a checkout from before the command line was a package
+            command = copy / "ccpp_env" / "cli.py"
+        with open(command, "a") as cli:
             cli.write("\n\ndef _an_edit() -> None:\n    return None\n")
-        row("edited cli.py", measure(TRIAL.format(map=args.map, strategy="r"), edited, copy))
+        row("edited command line", measure(TRIAL.format(map=args.map, strategy="r"), edited, copy))
     return 0
 
 
