@@ -10,17 +10,11 @@ or user waits later.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 from collections.abc import Callable
 
 import numpy as np
-
-#: What ``warm`` runs, in order: (what, the call).
-STEPS: tuple[tuple[str, str], ...] = (
-    ("a trial (one compile serves every controller of run_trial)", "trial"),
-    ("the env's reset and step, move mode", "move"),
-    ("the env's reset and step, strategy mode", "strategy"),
-)
 
 
 def _trial() -> None:
@@ -29,21 +23,26 @@ def _trial() -> None:
     run_trial("d", "amtds-esc", "both", ticks=200, seed=0)
 
 
-def _env(mode: str) -> Callable[[], None]:
-    def play() -> None:
-        from ccpp_env.ccpp_v0 import parallel_env
+def _env(mode: str) -> None:
+    from ccpp_env.ccpp_v0 import parallel_env
 
-        env = parallel_env(map_name="d", action_mode=mode, max_cycles=20)
-        observations, _ = env.reset(seed=0)
-        rng = np.random.default_rng(0)
-        while env.agents:  # random legal actions, so robots move
-            actions = {
-                agent: int(rng.choice(np.flatnonzero(observations[agent]["action_mask"])))
-                for agent in env.agents
-            }
-            observations, *_ = env.step(actions)
+    env = parallel_env(map_name="d", action_mode=mode, max_cycles=20)
+    observations, _ = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    while env.agents:  # random legal actions, so robots move
+        actions = {
+            agent: int(rng.choice(np.flatnonzero(observations[agent]["action_mask"])))
+            for agent in env.agents
+        }
+        observations, *_ = env.step(actions)
 
-    return play
+
+#: What ``warm`` runs, in order: (what, the call).
+STEPS: tuple[tuple[str, Callable[[], None]], ...] = (
+    ("a trial (one compile serves every controller of run_trial)", _trial),
+    ("the env's reset and step, move mode", functools.partial(_env, "move")),
+    ("the env's reset and step, strategy mode", functools.partial(_env, "strategy")),
+)
 
 
 def warm(report: Callable[[str, float], None] | None = None) -> float:
@@ -52,11 +51,10 @@ def warm(report: Callable[[str, float], None] | None = None) -> float:
     Returns:
         The seconds it all took.
     """
-    calls = {"trial": _trial, "move": _env("move"), "strategy": _env("strategy")}
     total = 0.0
-    for what, key in STEPS:
+    for what, call in STEPS:
         start = time.perf_counter()
-        calls[key]()
+        call()
         seconds = time.perf_counter() - start
         total += seconds
         if report is not None:

@@ -75,9 +75,9 @@ class Graph(NamedTuple):
 def _frozen_graph(*fields: object) -> Graph:
     """The graph of ``fields`` with its arrays read-only (the cache of fields excepted)."""
     graph = Graph(*fields)  # type: ignore[arg-type]  # the fields of a Graph, in order
-    for array in graph[:-1]:
-        if isinstance(array, np.ndarray):
-            array.flags.writeable = False
+    for name, value in graph._asdict().items():
+        if name != "fields" and isinstance(value, np.ndarray):
+            value.flags.writeable = False
     return graph
 
 
