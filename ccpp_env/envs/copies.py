@@ -250,7 +250,7 @@ class CopyBatch:
 
     def start(self, k: int) -> None:
         """Bring copy k from tick 0 to its first observation."""
-        run_copies(self._statics, self._copies, _NO_ACTIONS, self._played, Phase.START, k)
+        run_copies(self._statics, self._copies, _NO_ACTIONS, self._played, _START, k)
 
     def step(self, actions: np.ndarray) -> np.ndarray:
         """Step every copy with ``actions`` (K, n); an action out of range counts as 0.
@@ -258,9 +258,12 @@ class CopyBatch:
         Returns:
             The ticks each copy played (K,), an array reused by the next call.
         """
-        run_copies(self._statics, self._copies, actions, self._played, Phase.STEP, -1)
+        run_copies(self._statics, self._copies, actions, self._played, _STEP, -1)
         return self._played
 
 
 #: The actions of a call that takes none (every call passes the same array type).
 _NO_ACTIONS = np.zeros((0, 0), dtype=np.int64)
+#: The phases as plain ints: numba types an IntEnum argument in Python at every call (about
+#: 10 us, against 1 us for an int).
+_START, _STEP = int(Phase.START), int(Phase.STEP)
