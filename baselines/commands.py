@@ -16,6 +16,7 @@ from typing import Any
 from ccpp_env.cli.args import add_dataclass_arguments
 from ccpp_env.cli.options import parse_seeds
 from ccpp_env.config import PAPER_STRATEGIES, REGIMES, RETURN_MODES, STRATEGIES
+from ccpp_env.controllers.registry import unit_named
 from ccpp_env.envs.config import ACTION_MODES, STARTS, EnvConfig
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.trial import default_warmup
@@ -167,7 +168,8 @@ def _spec_arguments(policy: str, return_mode: str = "charge") -> list[dict[str, 
         return [{"policy": policy}]
     strategy, _, regime = policy.partition("/")
     if regime == "all":
-        regimes = ALL_REGIMES if strategy in PAPER_STRATEGIES else ALL_REGIMES[:1]  # tours: usual
+        runs = unit_named(strategy).regimes  # None: every regime
+        regimes = [(r, m) for r, m in ALL_REGIMES if runs is None or r in runs]
         return [{"policy": strategy, "regime": r, "return_mode": m} for r, m in regimes]
     if regime == "return-dock":
         return [{"policy": strategy, "regime": "return", "return_mode": "dock"}]

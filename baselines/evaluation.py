@@ -6,9 +6,10 @@ warm-up), the met share (the share of those windows with D <= D_req), C_ref = n 
 (1 + k_charge B_cons) for the saving 1 - C / C_ref, and the fleet's reward per tick (the sum
 over robots). Scripted agents play the strategy mode one decision at a time, which
 repeats ``run_trial`` exactly (``tests/test_baselines.py``); so their D and C are the paper
-experiment's. The ``tours`` planner cannot act through the env's action modes: it plays the
-same start state, seed and ticks in the simulation itself (``_planner_score``), which is
-``run_trial`` from the paper's start, and its reward is the env's, from the same gains. Scores
+experiment's. A controller that no action mode plays (``Unit.action_mode`` None, e.g. a
+centralised planner) plays the same start state, seed and ticks in the simulation itself
+(``_planner_score``), which is ``run_trial`` from the paper's start, and its reward is the
+env's, from the same gains. Scores
 go to the sweeps' SQLite store (table ``evaluations``).
 """
 
@@ -38,6 +39,7 @@ from ccpp_env.config import (
     STRATEGIES,
     ModelConfig,
 )
+from ccpp_env.controllers.registry import check_regime, unit_named
 from ccpp_env.envs.config import REWARDS, STARTS
 from ccpp_env.maps import MAP_NAMES
 from ccpp_env.tasks import get_task
@@ -98,11 +100,8 @@ class EvalSpec:
         if self.n_agents is None:
             fleet = get_task(self.task).n_agents if self.task is not None else 20
             object.__setattr__(self, "n_agents", fleet)
-        if self.policy == "tours" and self.regime != "usual":
-            raise ValueError(
-                f"regime={self.regime!r} is not valid with policy 'tours': the planner decides "
-                "itself which robots rest; use regime='usual'"
-            )
+        if self.scripted:
+            check_regime(self.policy, self.regime)
         if not self.scripted and not Path(self.policy).is_file():
             raise ValueError(
                 f"policy={self.policy!r} is not valid; give a strategy "
@@ -204,7 +203,7 @@ def _policy_and_env(spec: EvalSpec) -> tuple[Any, Any]:
 def _planner_score(
     spec: EvalSpec,
 ) -> tuple[Any, list[tuple[float, float]], float, int, np.ndarray]:
-    """Play the ``tours`` planner from the env's start state.
+    """Play a controller that no action mode plays from the env's start state.
 
     The env of the spec (move mode) gives the config, the map, D_req and the reward's weights;
     the planner's episode starts as the env's would (the same generator, the same warm-up) and
@@ -214,20 +213,19 @@ def _planner_score(
         (the env, the windows, the reward after the warm-up, its ticks, the dirt counters).
     """
     from ccpp_env.planning.codes import Gain
-    from ccpp_env.planning.crews import adopt_fleet
     from ccpp_env.simulation import Simulation, advance, build_static, warm_start
 
     env = ccpp_env.parallel_env(**_where(spec), n_agents=spec.n_agents, action_mode="move",
                                 max_cycles=spec.ticks, **_env_options(spec))  # fmt: skip
-    config = dataclasses.replace(env.config, strategy=spec.policy, regime="usual", d_req=env.d_req)
+    config = dataclasses.replace(env.config, strategy=spec.policy, regime=spec.regime,
+                                 return_mode=spec.return_mode, d_req=env.d_req)  # fmt: skip
     capacity = spec.ticks // config.window + 1
     sim = Simulation(env.grid_map, config, spec.seed, capacity)
     if spec.start == "warm":
         warm = dataclasses.replace(config, strategy=spec.warm_fleet)
         warm_static = build_static(sim.static.graph, warm, env.d_req)
-        sim.episode = warm_start(warm_static, sim.episode, sim.rng, spec.warm_ticks, config,
-                                 capacity, free_patrols=False)  # fmt: skip
-        adopt_fleet(sim.episode.crews, sim.episode.world, sim.episode.fleet, sim.static.graph.base)
+        sim.episode = warm_start(warm_static, sim.static, sim.episode, sim.rng, spec.warm_ticks,
+                                 config, capacity)  # fmt: skip
     weights, gains = env.reward_params(), sim.episode.control.gains
     advance(sim.static, sim.episode, sim.rng, spec.warmup)
     gains[:] = 0.0
@@ -249,7 +247,7 @@ def evaluate(spec: EvalSpec, progress: bool = False) -> dict[str, Any]:
     ``progress`` shows a bar of the episode's ticks on stderr when it is a terminal.
     """
     start = time.perf_counter()
-    if spec.policy == "tours":
+    if spec.scripted and unit_named(spec.policy).action_mode is None:
         return _score(spec, *_planner_score(spec), start=start)
     policy, env = _policy_and_env(spec)
     observations, infos = env.reset(seed=spec.seed)

@@ -22,21 +22,15 @@ from ccpp_env.checks import (
     normalize_numbers,
     plain_number,
 )
-from ccpp_env.planning.codes import Controller, PathRule
+from ccpp_env.controllers import registry
+from ccpp_env.planning.codes import PathRule
 from ccpp_env.planning.fleet import PlanParams
 
-#: Strategy names of ``run_trial`` and the CLI, and their controller codes.
-STRATEGIES = {
-    "r": Controller.R,
-    "pgs": Controller.PGS,
-    "rs": Controller.RS,
-    "bnps": Controller.BNPS,
-    "amtds": Controller.AMTDS,
-    "amtds-esc": Controller.AMTDS_ESC,
-    "tours": Controller.TOURS,
-}
-#: The paper's strategies (``tours`` is the centralised planner of ``docs/controllers.md``).
-PAPER_STRATEGIES = ("r", "pgs", "rs", "bnps", "amtds", "amtds-esc")
+#: Strategy names of ``run_trial`` and the CLI, and their controller codes (every
+#: controller's names, ``ccpp_env.controllers.registry``).
+STRATEGIES = dict(registry.STRATEGIES)
+#: The paper's strategies: the names of the scripted agents' controller.
+PAPER_STRATEGIES = registry.unit_for_mode("strategy").names
 #: The paper's behaviour regimes: no energy saving, Return, Wait, Return (docking) plus Wait.
 PAPER_REGIMES = ("usual", "return", "wait", "both")
 #: Every regime: the paper's, and ``release`` (a charged robot stays at the base while the
@@ -94,7 +88,7 @@ class ModelConfig:
 
     strategy: str = "amtds-esc"
     """Target decision: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``; or
-    ``tours``, the centralised planner (``docs/controllers.md``; regime ``usual`` only)."""
+    another controller of ``ccpp_env.controllers`` (``docs/controllers.md``)."""
     regime: str = "usual"
     """Energy saving: ``usual`` (none), ``return``, ``wait`` or ``both`` (Return docking + Wait)."""
     n_agents: int = 20
@@ -237,11 +231,7 @@ class ModelConfig:
                 "walks would aim at no dirt)"
             )
         check_number("tours_reserve", self.tours_reserve, minimum=0)
-        if self.strategy == "tours" and self.regime != "usual":
-            raise ValueError(
-                f"regime={self.regime!r} is not valid with strategy='tours': the planner "
-                "decides itself which robots rest; use regime='usual'"
-            )
+        registry.check_regime(self.strategy, self.regime)
         check_number("q_init", self.q_init)
         if self.d_req is not None:
             check_number("d_req", self.d_req, minimum=0, above=True)
@@ -337,7 +327,7 @@ class ModelConfig:
         """Each robot's full battery lasts and charges at most ``MAX_INTEGER`` ticks.
 
         A full battery lasts B_max / B_cons moves and charges in k_charge B_max ticks; ticks
-        are 64-bit integers, and the tours planner and C_ref count in both.
+        are 64-bit integers, and the planners and C_ref count in both.
         """
         mixed = self.heterogeneous
         batteries = self.robot_batteries() if mixed else self.robot_batteries()[:1]
@@ -373,8 +363,8 @@ class ModelConfig:
 
     @property
     def needs_requirement(self) -> bool:
-        """Whether the controller needs a D_req (the regime estimates it, or ``tours``)."""
-        return self.regime != "usual" or self.strategy == "tours"
+        """Whether the run needs a D_req (its regime or its controller plans from it)."""
+        return self.regime != "usual" or registry.unit_named(self.strategy).needs_requirement
 
     @classmethod
     def from_options(cls, **options: Any) -> ModelConfig:
@@ -391,7 +381,7 @@ class ModelConfig:
     def plan_params(self, d_req: float | None) -> PlanParams:
         """The planners' scalar parameters, with ``d_req`` the requirement in force."""
         min_visited = self.n_range if self.min_visited is None else self.min_visited
-        b_max, b_cons, _ = self.robot_batteries()[0]  # the fleet's (tours needs one battery type)
+        b_max, b_cons, _ = self.robot_batteries()[0]  # the first robot's
         return PlanParams(
             controller=int(STRATEGIES[self.strategy]),
             n_g=self.n_g,

@@ -4,8 +4,8 @@
 ``Episode`` everything a reset creates (``ccpp_env.planning.episode``). ``build_static`` and
 ``new_episode`` are the one pair of constructors: ``run_trial`` (through ``Simulation``), the
 env and the vector env all build their episodes with them, and every tick of every
-controller (the scripted agents, external choices, external moves, tours) is played by the
-one tick loop ``advance`` (``ccpp_env.planning.tick``).
+controller (``ccpp_env.controllers``) is played by the one tick loop ``advance``
+(``ccpp_env.controllers.tick``).
 """
 
 from __future__ import annotations
@@ -15,20 +15,18 @@ import warnings
 import numpy as np
 
 from ccpp_env.config import ModelConfig
+from ccpp_env.controllers.registry import unit_for_mode, unit_named, unit_of
+from ccpp_env.controllers.tick import advance
 from ccpp_env.core.dirt import init_dirt
 from ccpp_env.core.graph import Graph, build_graph, distances_from
 from ccpp_env.core.metrics import close_window, init_metrics
 from ccpp_env.core.visit_order import init_visit_order
 from ccpp_env.core.world import Battery, init_world
 from ccpp_env.maps import GridMap, resolve_requirement
-from ccpp_env.planning.codes import Controller, Mode, Trip
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import init_check_log, init_control, init_fleet
-from ccpp_env.planning.neighbourhood import build_class_rows
 from ccpp_env.planning.presence import Presence, build_events
 from ccpp_env.planning.rates import Rates, estimated_rates, known_rates
-from ccpp_env.planning.tick import advance
-from ccpp_env.planning.tours import init_crews, no_routes, plan_tours
 
 
 def build_static(
@@ -36,7 +34,7 @@ def build_static(
     config: ModelConfig,
     d_req: float | None,
     *,
-    controller: int | None = None,
+    action_mode: str | None = None,
     sequential: bool = False,
 ) -> Static:
     """The constants of episodes on ``graph`` under ``config``.
@@ -45,52 +43,22 @@ def build_static(
         graph: the graph.
         config: the model parameters.
         d_req: the requirement in force (None: none).
-        controller: a ``Controller`` other than the config's strategy (the env's modes).
+        action_mode: the env's action mode, whose controller plays instead of the config's
+            strategy (``ccpp_env.controllers.registry.unit_for_mode``).
         sequential: plan robots that await a choice one at a time (see ``plan_fleet``).
     """
     check_sizes(graph, config)
     params = config.plan_params(d_req)._replace(sequential=sequential)
-    if controller is not None:  # the caller decides: Return checks asked, no scripted saving
-        params = params._replace(controller=int(controller), use_return=True, use_wait=False,
+    if action_mode is None:
+        unit = unit_named(config.strategy)
+    else:  # the caller decides: Return checks asked, no scripted saving
+        unit = unit_for_mode(action_mode)
+        params = params._replace(controller=int(unit.mode_code), use_return=True, use_wait=False,
                                  dock=False)  # fmt: skip
-    routes = no_routes()
-    if params.controller == Controller.TOURS:
-        if config.has_events:
-            raise ValueError(
-                "strategy='tours' is not valid with failures or joins: its slots and "
-                "reliefs assume the fleet stays whole"
-            )
-        if len(graph.bases) > 1:
-            raise ValueError(
-                f"strategy='tours' is not valid on a map of {len(graph.bases)} bases: its "
-                "walks and reliefs start from one base"
-            )
-        if config.heterogeneous:
-            raise ValueError(
-                "strategy='tours' is not valid with robots of different batteries (b_max, "
-                "b_cons, k_charge given per robot): its slots assume one battery type"
-            )
-        if not config.known_p:
-            raise ValueError(
-                "strategy='tours' is not valid with known_p=False: it plans its walks from "
-                "the map's P_v before the run"
-            )
-        if d_req is None:
-            raise ValueError("strategy='tours' needs a requirement: pass d_req=...")
-        battery_params = config.robot_batteries()[0]
-        plan = plan_tours(graph, d_req, config.tours_margin, config.tours_reserve, battery_params)
-        if plan.robots_needed > config.n_agents:
-            warnings.warn(
-                f"strategy='tours' needs about {plan.robots_needed} robots to keep its "
-                f"{len(plan.routes.slot_walk)} slots crewed and n_agents={config.n_agents}: "
-                "slots will go uncrewed and D will exceed the plan",
-                stacklevel=2,
-            )
-        routes = plan.routes
+    unit.check(graph, config, d_req)
     events = build_events(config.failure_schedule, config.failure_rate, config.repair_time,
                           config.join_schedule)  # fmt: skip
-    rows = build_class_rows(graph, graph.p if config.known_p else None)
-    return Static(graph, rows, params, routes, events)
+    return Static(graph, params, events, controller=unit.build(graph, config, d_req))
 
 
 #: The most robot-node pairs an episode holds (each robot's visited nodes: 5 bytes a pair).
@@ -207,8 +175,8 @@ def new_episode(
         metrics=init_metrics(config.window, capacity),
         control=init_control(n),
         checks=init_check_log(check_capacity),
-        crews=init_crews(static.routes.slot_walk.shape[0], n),
         rates=_planner_rates(graph, config),
+        controller=unit_of(static).init(static, config),
     )
 
 
@@ -228,31 +196,31 @@ def _pgs_weights(p: np.ndarray, config: ModelConfig) -> np.ndarray:
 
 def warm_start(
     scripted: Static,
+    static: Static,
     episode: Episode,
     rng: np.random.Generator,
     ticks: int,
     config: ModelConfig,
     capacity: int,
-    *,
-    free_patrols: bool,
 ) -> Episode:
     """``episode`` after ``ticks`` ticks of the scripted fleet of ``scripted``, handed on.
 
     The world, the dirt, the visit times and the planners (trips, charges, Q(s), theta) go
     on; the windows, the gains and the check log start afresh, so what is measured starts
-    at the warm state. With ``free_patrols`` (a controller that chooses moves) a robot on
-    its way to a target the scripted fleet chose decides afresh; a trip home goes on.
+    at the warm state. The controller of ``static`` keeps its state from ``episode`` and takes
+    the fleet over as it says (``Unit.adopt``).
     """
-    advance(scripted, episode, rng, ticks)
-    planners = episode.fleet.planners
-    if free_patrols:
-        patrol = (planners["mode"] == Mode.TRAVEL) & (planners["trip_kind"] == Trip.PATROL)
-        planners["mode"][patrol] = Mode.DECIDE
-    return episode._replace(
+    own = episode.controller
+    warm = episode._replace(controller=unit_of(scripted).init(scripted, config))
+    advance(scripted, warm, rng, ticks)
+    handed = warm._replace(
         metrics=init_metrics(config.window, capacity),
         control=init_control(config.n_agents),
         checks=init_check_log(0),
+        controller=own,
     )
+    unit_of(static).adopt(static, handed)
+    return handed
 
 
 class Simulation:
@@ -279,7 +247,9 @@ class Simulation:
     ) -> None:
         d_req = resolve_requirement(config.d_req, grid_map)
         if config.needs_requirement and d_req is None:
-            what = "strategy='tours'" if config.strategy == "tours" else f"regime={config.regime!r}"
+            what = f"regime={config.regime!r}"
+            if unit_named(config.strategy).needs_requirement:
+                what = f"strategy={config.strategy!r}"
             raise ValueError(
                 f"{what} needs a requirement: pass d_req=... (map {grid_map.name!r} has none)"
             )

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from ccpp_env.controllers import registry
 from ccpp_env.core.jit import kernel_sources
-from ccpp_env.planning.codes import Controller
 from ccpp_env.planning.episode import Episode, Static
 
 REPO = Path(__file__).resolve().parents[1]
@@ -148,11 +148,36 @@ def test_the_page_shows_the_episode_types_fields(kind):
     assert _block_fields(kind.__name__) == list(kind._fields)
 
 
-def test_the_page_lists_every_controller():
-    table = PAGE[PAGE.index("| controller | who decides |") :].split("\n\n")[0]
-    listed = {name for line in table.splitlines()[2:]
-              for name in re.findall(r"`([A-Z_]+)`", line.split("|")[1])}  # fmt: skip
-    assert listed == {member.name for member in Controller}
+def test_the_page_lists_every_controller_with_its_names():
+    table = PAGE[PAGE.index("| controller | module |") :].split("\n\n")[0]
+    listed = {}
+    for line in table.splitlines()[2:]:
+        _, module, names, _ = (cell.strip() for cell in line.strip("|").split("|"))
+        listed[module.strip("`")] = re.findall(r"`([^`]+)`", names)
+    assert list(listed) == list(registry.MODULES)
+    for name, unit in zip(registry.MODULES, registry.CONTROLLERS, strict=True):
+        modes = [unit.action_mode] if unit.action_mode is not None else []
+        assert listed[name] == [*unit.names, *modes], name
+
+
+@pytest.mark.parametrize("module", registry.MODULES)
+def test_a_controller_is_named_in_its_module_and_the_registry_only(module):
+    """A controller's strategy names appear in no library file but its own and the registry
+    (the docs and the tests aside); ``tours``'s two options are fields of ModelConfig."""
+    unit = registry.CONTROLLERS[registry.MODULES.index(module)]
+    own = (f"ccpp_env/controllers/{module}.py", f"ccpp_env/controllers/{module}/")
+    allowed = {"ccpp_env/controllers/registry.py", *KNOWN_NAMING.get(module, ())}
+    for name in unit.names if module != "scripted" else ():  # the paper's names are everywhere
+        pattern = re.compile(rf"(?<![\w-]){re.escape(name)}(?![\w-])")
+        naming = {
+            path for path in MODULES
+            if not path.startswith(own) and pattern.search((REPO / path).read_text())
+        }  # fmt: skip
+        assert naming <= allowed, f"{name!r} named in {sorted(naming - allowed)}"
+
+
+#: Files that name a controller besides its module and the registry, and why.
+KNOWN_NAMING = {"tours": ("ccpp_env/config.py",)}  # its options tours_margin, tours_reserve
 
 
 def test_the_face_is_light_and_a_trial_loads_no_pettingzoo(compiled_core):

@@ -11,11 +11,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from numba.core import event
+from numba.core import types as nb_types
 
 import ccpp_env
+from ccpp_env.controllers.registry import CONTROLLERS
+from ccpp_env.controllers.tick import advance
 from ccpp_env.core import jit
 from ccpp_env.envs.copies import run_copies
-from ccpp_env.planning.tick import advance
 
 MODULE = '''"""A module."""
 
@@ -38,7 +40,7 @@ def test_the_cache_key_ignores_docstrings_and_comments_but_not_code():
 def test_the_cache_key_covers_the_compiled_code_only():
     root = jit._ROOT
     sources = {path.relative_to(root).as_posix() for path in jit.kernel_sources()}
-    assert "planning/tick.py" in sources and "envs/copies.py" in sources
+    assert "controllers/tick.py" in sources and "envs/copies.py" in sources
     assert not [s for s in sources if s.startswith(("cli/", "sweep/")) or "/" not in s]
     if "NUMBA_CACHE_DIR" not in os.environ:  # a user's own folder wins
         assert jit.numba.config.CACHE_DIR.endswith(f"numba-{jit.kernel_digest()}")
@@ -53,16 +55,33 @@ def _play(env: ccpp_env.envs.CCPPEnv, steps: int) -> None:
         observations, *_ = env.step(actions)
 
 
-def test_a_trial_the_env_in_both_modes_and_its_copies_share_one_compile():
+def _controllers_of(numba_type: object) -> list[type]:
+    """The controllers' constants classes found in a compiled signature's types."""
+    if isinstance(numba_type, nb_types.BaseNamedTuple) and numba_type.instance_class in UNITS:
+        return [numba_type.instance_class]
+    if isinstance(numba_type, tuple):  # a signature
+        inner = list(numba_type)
+    else:
+        inner = getattr(numba_type, "types", None) or [getattr(numba_type, "dtype", None)]
+    return [found for t in inner if t is not None for found in _controllers_of(t)]
+
+
+UNITS = {unit.constants for unit in CONTROLLERS}
+
+
+def test_each_controller_compiles_once_for_trials_the_env_and_its_copies():
     ccpp_env.run_trial("d", "rs", "both", ticks=50, seed=0)
+    ccpp_env.run_trial("d", "amtds", "usual", ticks=50, seed=1)
     for mode in ("move", "strategy"):
         env = ccpp_env.parallel_env(map_name="d", n_agents=3, action_mode=mode, max_cycles=30)
         _play(env, 5)
         _play(pickle.loads(pickle.dumps(env)), 5)
         _play(copy.deepcopy(env), 5)
-    # one specialisation each: a read-only array made writable by a copy would add one
-    assert len(advance.signatures) == 1
-    assert len(run_copies.signatures) == 1
+    # one specialisation per controller: a read-only array made writable by a copy, or a
+    # second array type, would add one
+    for function in (advance, run_copies):
+        found = [c for signature in function.signatures for c in _controllers_of(signature)]
+        assert len(found) == len(set(found)) == len(function.signatures), function
 
 
 def _compile_event(name: str, module: str, status: event.EventStatus) -> event.Event:
@@ -76,7 +95,7 @@ def test_a_compile_of_the_tick_loop_says_so_once_whoever_starts_it(caplog):
     notice = jit.CompileNotice()
     with caplog.at_level(logging.WARNING, logger="ccpp_env"):
         for name, module in [
-            ("advance", "ccpp_env.planning.tick"),
+            ("advance", "ccpp_env.controllers.tick"),
             ("plan_fleet", "ccpp_env.x"),
             ("advance", "someone_else"),
             ("run_copies", "ccpp_env.envs.copies"),
@@ -88,12 +107,12 @@ def test_a_compile_of_the_tick_loop_says_so_once_whoever_starts_it(caplog):
     lines = [record.getMessage() for record in caplog.records]
     assert notice.announced == ["advance", "run_copies"] and len(lines) == 2
     assert "compiling the simulation's tick loop (advance)" in lines[0]
-    assert "about 120 s" in lines[0] and jit.numba.config.CACHE_DIR in lines[0]
+    assert "up to 120 s" in lines[0] and jit.numba.config.CACHE_DIR in lines[0]
 
 
 @pytest.mark.parametrize("name", sorted(jit.ANNOUNCED))
 def test_every_announced_function_exists_and_is_an_entry(name):
-    module = {"advance": "ccpp_env.planning.tick", "run_copies": "ccpp_env.envs.copies"}[name]
+    module = {"advance": "ccpp_env.controllers.tick", "run_copies": "ccpp_env.envs.copies"}[name]
     function = getattr(__import__(module, fromlist=[name]), name)
     assert (
         function.py_func.__name__ == name

@@ -20,12 +20,12 @@ from numba import njit
 
 import ccpp_env
 from ccpp_env.config import ModelConfig
+from ccpp_env.controllers.tours.crews import cursor_node, meeting
+from ccpp_env.controllers.tours.routes import Routes, plan_tours
 from ccpp_env.core.graph import Graph, build_graph, distance
 from ccpp_env.core.world import AGENT_DTYPE
-from ccpp_env.planning.crews import cursor_node, meeting
 from ccpp_env.planning.strategies import random_node, target_repulsive
 from ccpp_env.planning.ties import offer
-from ccpp_env.planning.tours import Routes, plan_tours
 from ccpp_env.simulation import Simulation
 
 TICKS = 20_000
@@ -185,7 +185,7 @@ def reference_trial(grid: ccpp_env.GridMap, strategy: str, seed: int, table: np.
     assert sim.static.graph.open_grid and table.shape == (m, m)  # open grids of one shape
     graph = sim.static.graph._replace(open_grid=False, dist=table)
     sim.static = sim.static._replace(graph=graph)
-    search = sim.episode.crews.search
+    search = sim.episode.controller.search
     if search.shape[0] == 0:
         sim.run(TICKS)
     else:

@@ -7,9 +7,9 @@ import pytest
 
 import ccpp_env
 from ccpp_env.config import ModelConfig
+from ccpp_env.controllers.tours.crews import cursor_node, predicted_battery
+from ccpp_env.controllers.tours.routes import MAX_PERIOD, Role, closed_walk, plan_tours
 from ccpp_env.core.dirt import REMAINING
-from ccpp_env.planning.crews import cursor_node, predicted_battery
-from ccpp_env.planning.tours import MAX_PERIOD, Role, closed_walk, plan_tours
 from ccpp_env.simulation import Simulation
 
 #: A corridor: the base, then three dirty nodes x1 x2 x3 (P = 1/8) in a row.
@@ -62,8 +62,8 @@ def test_the_corridor_schedule_tick_by_tick():
     # there, takes the slot at tick 4 and follows the cursor. The others stay at the base.
     config = ModelConfig(strategy="tours", n_agents=3, tours_margin=0.0, b_max=300.0)
     sim = Simulation(corridor(), config, seed=0, capacity=10)
-    routes = sim.static.routes._replace(walk_speed=np.array([0.5]))  # exactly 8 ticks
-    sim.static = sim.static._replace(routes=routes)
+    routes = sim.static.controller._replace(walk_speed=np.array([0.5]))  # exactly 8 ticks
+    sim.static = sim.static._replace(controller=routes)
     positions, energy = [], []
     for _ in range(12):
         sim.run(1)
@@ -73,8 +73,8 @@ def test_the_corridor_schedule_tick_by_tick():
     assert [p[0] for p in positions] == [x1, x2, x2, x3, x3, x2, x2, x1, x1, x2, x2, x3]
     assert all(p[1:] == [0, 0] for p in positions)
     assert [e[0] for e in energy] == [3, 3, 0, 3, 0, 3, 0, 3, 0, 3, 0, 3]
-    assert sim.episode.crews.crew.tolist() == [0]
-    assert sim.episode.crews.role.tolist() == [Role.CREW, Role.AT_BASE, Role.AT_BASE]
+    assert sim.episode.controller.crew.tolist() == [0]
+    assert sim.episode.controller.role.tolist() == [Role.CREW, Role.AT_BASE, Role.AT_BASE]
 
 
 def test_a_crew_is_relieved_before_its_battery_runs_out(walled_map):
@@ -83,7 +83,7 @@ def test_a_crew_is_relieved_before_its_battery_runs_out(walled_map):
     # always once the fleet is out (16 robots: the plan asks for 11, see robots_needed).
     config = ModelConfig(strategy="tours", n_agents=16, b_max=90.0, tours_reserve=2.0)
     sim = Simulation(walled_map, config, seed=2, capacity=1000)
-    graph, routes, crews = sim.static.graph, sim.static.routes, sim.episode.crews
+    graph, routes, crews = sim.static.graph, sim.static.controller, sim.episode.controller
     crewed, handovers, previous = 0, 0, crews.crew.copy()
     for t in range(1, 6001):
         sim.run(1)
@@ -180,7 +180,7 @@ def test_the_planner_needs_a_requirement():
 def _crewed_run(walled_map, tamper: bool) -> tuple[np.ndarray, int]:
     config = ModelConfig(strategy="tours", n_agents=16, b_max=90.0, tours_reserve=2.0)
     sim = Simulation(walled_map, config, seed=3, capacity=1000)
-    routes, crews, agents = sim.static.routes, sim.episode.crews, sim.episode.world.agents
+    routes, crews, agents = sim.static.controller, sim.episode.controller, sim.episode.world.agents
     checked, extra, raised = 0, 1000.0, np.zeros(config.n_agents, dtype=bool)
     for t in range(1, 4001):
         sim.run(1)
@@ -234,5 +234,5 @@ def test_the_planner_scores_through_evaluate_as_in_run_trial():
     warm = evaluate(EvalSpec("tours", map="d", seed=3, ticks=20_000, warmup=2_000,
                              start="warm", warm_ticks=5_000))  # fmt: skip
     assert warm["dirt_arrived"] == warm["dirt_vacuumed"] + warm["dirt_remaining"]
-    with pytest.raises(ValueError, match="regime='both' is not valid with policy 'tours'"):
+    with pytest.raises(ValueError, match="regime='both' is not valid with strategy='tours'"):
         EvalSpec("tours", regime="both")

@@ -1,10 +1,11 @@
 """``ccpp compile``: compile (or load) the simulation and the env's step ahead of a first run.
 
 numba compiles the package's code on its first call after an install or a change of the
-compiled code and caches it (``docs/performance.md``). ``ccpp compile`` makes that call now,
-for a trial and for the env's reset and step in both action modes, and prints what each
-took: a build step (a container image, a CI job, ``make test``) runs it once so that no test
-or user waits later.
+compiled code and caches it (``docs/performance.md``), once per controller: the tick loop
+is compiled with the plan of the controller it plays. ``ccpp compile`` makes those calls
+now, a trial of every controller that has strategy names and the env's reset and step in
+every action mode, and prints what each took: a build step (a container image, a CI job,
+``make test``) runs it once so that no test or user waits later.
 """
 
 from __future__ import annotations
@@ -17,10 +18,10 @@ from collections.abc import Callable
 import numpy as np
 
 
-def _trial() -> None:
+def _trial(strategy: str) -> None:
     from ccpp_env.trial import run_trial
 
-    run_trial("d", "amtds-esc", "both", ticks=200, seed=0)
+    run_trial("d", strategy, "usual", ticks=200, seed=0)
 
 
 def _env(mode: str) -> None:
@@ -37,22 +38,29 @@ def _env(mode: str) -> None:
         observations, *_ = env.step(actions)
 
 
-#: What ``warm`` runs, in order: (what, the call).
-STEPS: tuple[tuple[str, Callable[[], None]], ...] = (
-    ("a trial (one compile serves every controller of run_trial)", _trial),
-    ("the env's reset and step, move mode", functools.partial(_env, "move")),
-    ("the env's reset and step, strategy mode", functools.partial(_env, "strategy")),
-)
+def steps() -> list[tuple[str, Callable[[], None]]]:
+    """What ``warm`` runs, in order: (what, the call), for every controller of the registry."""
+    from ccpp_env.controllers.registry import CONTROLLERS
+
+    out: list[tuple[str, Callable[[], None]]] = []
+    for unit in CONTROLLERS:
+        if unit.names:
+            out.append((f"a trial of {', '.join(unit.names)}",
+                        functools.partial(_trial, unit.names[0])))  # fmt: skip
+        if unit.action_mode is not None:
+            out.append((f"the env's reset and step, {unit.action_mode} mode",
+                        functools.partial(_env, unit.action_mode)))  # fmt: skip
+    return out
 
 
 def warm(report: Callable[[str, float], None] | None = None) -> float:
-    """Compile or load every step of ``STEPS``; ``report(what, seconds)`` after each.
+    """Compile or load every step of ``steps()``; ``report(what, seconds)`` after each.
 
     Returns:
         The seconds it all took.
     """
     total = 0.0
-    for what, call in STEPS:
+    for what, call in steps():
         start = time.perf_counter()
         call()
         seconds = time.perf_counter() - start

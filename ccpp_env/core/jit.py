@@ -43,7 +43,7 @@ T = TypeVar("T")
 #: What compiled code is made of: every module of these packages, and these modules (paths
 #: under ``ccpp_env/``). ``tests/test_architecture.py`` checks that every module defining a
 #: compiled function is here, and that these modules import no other module of the package.
-KERNEL_PACKAGES = ("core", "planning")
+KERNEL_PACKAGES = ("core", "planning", "controllers")
 KERNEL_MODULES = ("envs/copies.py", "envs/observations.py")
 
 _ROOT = Path(__file__).resolve().parents[1]
@@ -134,7 +134,7 @@ class CompileNotice(event.Listener):
             what, seconds = ANNOUNCED[name]
             self.announced.append(name)
             logging.getLogger("ccpp_env").warning(
-                "ccpp_env: compiling %s (%s), once per version of the code: about %d s on 2 "
+                "ccpp_env: compiling %s (%s), once per version of the code: up to %d s on 2 "
                 "cores; later runs load it from %s", what, name, seconds,
                 numba.config.CACHE_DIR,  # type: ignore[attr-defined]
             )  # fmt: skip

@@ -21,14 +21,14 @@ from typing import NamedTuple
 import numpy as np
 from numba.typed import List
 
+from ccpp_env.controllers.moves import fill_move_masks
+from ccpp_env.controllers.tick import advance
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.jit import entry, kernel
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
 from ccpp_env.planning.codes import NO_CHOICE, Action, Choice, Controller, Gain, Mode, Trip
 from ccpp_env.planning.decisions import fill_choice_masks
 from ccpp_env.planning.episode import Episode, Static
-from ccpp_env.planning.moves import fill_move_masks
-from ccpp_env.planning.tick import advance
 
 
 class Flag(IntEnum):

@@ -27,7 +27,7 @@ from ccpp_env.envs.copies import (
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import FrameStatus, ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map, resolve_requirement
-from ccpp_env.planning.codes import Action, Choice, Controller, Gain
+from ccpp_env.planning.codes import Action, Choice, Gain
 from ccpp_env.planning.presence import FOREVER, Presence
 from ccpp_env.simulation import Episode, build_static, new_episode, warm_start
 
@@ -244,7 +244,7 @@ class CCPPEnv(ParallelEnv):
         self._static = EnvStatic(
             sim=build_static(
                 self.graph, self.config, self.d_req,
-                controller=Controller.MOVES if moves else Controller.EXTERNAL,
+                action_mode=s.action_mode,
                 sequential=s.sequential_decisions,
             ),
             obs=ObsParams(d_req, self.config.n_range, self.config.t_s, s.obs_radius),
@@ -355,8 +355,8 @@ class CCPPEnv(ParallelEnv):
         static = self._static
         episode = new_episode(static.sim, self.config, self._rng, self._capacity)
         if self._warm_static is not None:
-            episode = warm_start(self._warm_static, episode, self._rng, self.start_tick,
-                                 self.config, self._capacity, free_patrols=self._moves)  # fmt: skip
+            episode = warm_start(self._warm_static, static.sim, episode, self._rng,
+                                 self.start_tick, self.config, self._capacity)  # fmt: skip
         self._copy = new_copy(
             episode,
             self._rng,

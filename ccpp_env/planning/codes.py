@@ -32,7 +32,7 @@ class Controller(IntEnum):
     AMTDS_ESC = 5  #: AMTDS/ESC, reward eq. (14): dirt per energy per tick
     EXTERNAL = 6  #: decisions come from outside (``Choice``, the env's strategy mode)
     MOVES = 7  #: one move per robot and tick comes from outside (``Action``, move mode)
-    TOURS = 8  #: the centralised planner: periodic walks at the bound's rates (``tours``)
+    OWN = 8  #: a controller of its own plan (``ccpp_env.controllers``), none of the above
 
 
 class Choice(IntEnum):

@@ -1,7 +1,7 @@
 """The paper's agent's decisions: target choice, the energy-saving test, trips and rests.
 
 ``scripted_decision`` and ``scripted_return`` are the paper's agent deciding, written once:
-``plan_fleet`` (``ccpp_env.planning.controller``) calls them for the scripted controllers, and
+``plan_fleet`` (``ccpp_env.controllers.scripted``) calls them for the scripted controllers, and
 ``baselines.policies.ScriptedPolicy`` calls them to decide through the env's strategy mode.
 The rest turns a decision into a trip or a rest, for scripted and external choices alike.
 """
@@ -167,7 +167,7 @@ def scripted_decision(
     """
     if pending == Check.DOCK_NOW:
         return -1, -1, Check.DOCK
-    graph, rows, params = static.graph, static.rows, static.params
+    graph, rows, params = static.graph, static.controller.rows, static.params
     world, order, fleet = episode.world, episode.order, episode.fleet
     agent, planner = world.agents[i], fleet.planners[i]
     strategy = params.controller
@@ -281,7 +281,7 @@ def external_target(
     A ``preset`` target (>= 0) is one the caller already chose with this strategy (to test
     Wait on it first, as the paper's agent does); else the strategy chooses now.
     """
-    graph, rows, params = static.graph, static.rows, static.params
+    graph, rows, params = static.graph, static.controller.rows, static.params
     world = episode.world
     agent, planner = world.agents[i], episode.fleet.planners[i]
     if choice == Choice.RETURN:
@@ -338,3 +338,26 @@ def fill_choice_masks(world: World, fleet: Fleet, masks: np.ndarray) -> None:
             masks[i, choice] = 1
         masks[i, Choice.RETURN] = not at_base or agent.battery < agent.b_max
         masks[i, Choice.WAIT] = at_base and not planner.checkpoint
+
+
+@kernel
+def record_tick(fleet: Fleet, world: World, params: PlanParams) -> None:
+    """Book the tick just played: trip sums (eq. 14) and the recent history (eq. 10).
+
+    The recent ring holds the moving ticks only, or every tick, as ``contribution_ticks``
+    says, whoever controls the robot.
+    """
+    t_l = params.t_l
+    for i in range(world.agents.shape[0]):
+        agent = world.agents[i]
+        planner = fleet.planners[i]
+        moved = agent.energy > 0.0
+        if moved:
+            planner.moved_since_charge += 1
+            if planner.mode == Mode.TRAVEL:
+                planner.trip_len += 1
+                planner.trip_dirt += agent.vacuumed
+                planner.trip_energy += agent.energy
+        if moved or not params.moving_ticks_only:
+            fleet.recent[i, planner.recent_count % t_l] = agent.vacuumed
+            planner.recent_count += 1

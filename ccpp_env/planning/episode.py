@@ -1,12 +1,14 @@
 """The episode type: ``Static`` (what a map and a config fix) and ``Episode`` (a reset's state).
 
 ``ccpp_env.simulation`` builds them (``build_static``, ``new_episode``) and plays them
-(``advance``); the planners take them whole.
+(``advance``); the planners take them whole. Each holds one part that belongs to the
+controller (``controller``): its constants in ``Static``, its state in ``Episode``, each a
+NamedTuple of the controller's own class (``ccpp_env.controllers``).
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from ccpp_env.core.dirt import DirtState
 from ccpp_env.core.graph import Graph
@@ -14,10 +16,8 @@ from ccpp_env.core.metrics import Metrics
 from ccpp_env.core.visit_order import VisitOrder
 from ccpp_env.core.world import World
 from ccpp_env.planning.fleet import CheckLog, Control, Fleet, PlanParams
-from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.presence import Events
 from ccpp_env.planning.rates import Rates
-from ccpp_env.planning.tours import Crews, Routes
 
 
 class Static(NamedTuple):
@@ -25,17 +25,15 @@ class Static(NamedTuple):
 
     Attributes:
         graph: the graph and its P_v.
-        rows: the graph's nodes by dirt class and row (BNPS; one class when P is unknown).
-        params: the planners' parameters (their ``controller`` says who decides).
-        routes: the centralised planner's walks and slots (empty for other controllers).
+        params: the planners' parameters (``controller``: the scripted agents' code).
         events: the robots' failures and repairs (none in the paper's setting).
+        controller: the controller's constants; their class says which controller plans.
     """
 
     graph: Graph
-    rows: ClassRows
     params: PlanParams
-    routes: Routes
     events: Events
+    controller: Any
 
 
 class Episode(NamedTuple):
@@ -49,8 +47,8 @@ class Episode(NamedTuple):
         metrics: D and C per window (eqs. 7-8).
         control: the step's inputs (choices) and outputs (planned actions, gains).
         checks: the energy-saving tests, when a caller asked to keep them.
-        crews: the centralised planner's slots and roles (empty for other controllers).
         rates: the P_v the planners read: the map's, or the fleet's estimate (``known_p``).
+        controller: the controller's state.
     """
 
     world: World
@@ -60,5 +58,5 @@ class Episode(NamedTuple):
     metrics: Metrics
     control: Control
     checks: CheckLog
-    crews: Crews
     rates: Rates
+    controller: Any

@@ -19,6 +19,7 @@ from ccpp_env.config import (
     STRATEGIES,
     ModelConfig,
 )
+from ccpp_env.controllers.registry import unit_named
 from ccpp_env.maps import MAP_NAMES, resolve_map
 from ccpp_env.tasks import get_task
 
@@ -141,8 +142,8 @@ def expand_grid(
     """Every combination, as trial specs (``"all"`` or comma-separated names accepted).
 
     ``return_modes`` multiplies only the regimes with a Return (``return``); ``both``
-    always docks. ``all`` strategies are the paper's six; ``tours`` (the centralised planner,
-    which decides its own rests) is paired with the ``usual`` regime only. ``seeds`` is a
+    always docks. ``all`` strategies are the paper's six; a strategy whose controller runs
+    some regimes only (``Unit.regimes``) is paired with those only. ``seeds`` is a
     count (0..n-1) or the seeds themselves. ``options`` maps ModelConfig fields to the values
     to sweep.
     """
@@ -213,7 +214,8 @@ def _cells(
         itertools.product(*(grid_options[name] for name in option_names)),
         seed_list,
     ):
-        if strategy == "tours" and regime != "usual":
+        runs = unit_named(strategy).regimes  # None: every regime
+        if runs is not None and regime not in runs:
             continue
         for mode in modes if regime == "return" else [None]:
             extra = dict(zip(option_names, values, strict=True))

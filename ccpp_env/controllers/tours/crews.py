@@ -1,4 +1,4 @@
-"""The tours planner's tick (``Controller.TOURS``): crews, reliefs and trips home.
+"""The tours planner's tick (``plan_crews``): crews, reliefs and trips home.
 
 Each slot of ``Routes`` is a cursor that moves along its walk at the walk's speed; at tick t
 it is at ``walk[floor(phase + speed t) mod L]``. One robot at a time, the slot's crew, stands
@@ -31,14 +31,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ccpp_env.controllers.tours.routes import Crews, Role, Routes
 from ccpp_env.core.graph import Graph, distance, within_one_move
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.world import Act, World
 from ccpp_env.planning.codes import Mode, Stat, Trip
 from ccpp_env.planning.decisions import finish_charge, start_trip
-from ccpp_env.planning.fleet import Control, Fleet, PlanParams
+from ccpp_env.planning.episode import Episode, Static
+from ccpp_env.planning.fleet import Fleet, PlanParams
 from ccpp_env.planning.paths import next_step
-from ccpp_env.planning.tours import Crews, Role, Routes
 
 
 @inline_kernel
@@ -166,25 +167,24 @@ def _dispatch(t: int, graph: Graph, routes: Routes, world: World, crews: Crews,
         fleet.stats[r, Stat.TRIPS] += 1
 
 
-@kernel
-def plan_tours(
-    t: int,
-    now: int,
-    graph: Graph,
-    p: np.ndarray,
-    routes: Routes,
-    crews: Crews,
-    world: World,
-    fleet: Fleet,
-    control: Control,
-    params: PlanParams,
-    rng: np.random.Generator,
-) -> None:
+@inline_kernel
+def plan_crews(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:
     """Plan tick t of every robot into ``control.kinds`` and ``control.nodes`` (module doc).
 
-    ``p`` is the P_v the planners read (``Episode.rates.p``: the map's, as tours asks
-    ``known_p``).
+    Paths follow GPG with the P_v the planners read (``Episode.rates.p``: the map's, as tours
+    asks ``known_p``).
+
+    Returns:
+        0: no robot awaits a choice.
     """
+    graph, params, routes, crews = (
+        static.graph,
+        static.params,
+        static.controller,
+        episode.controller,
+    )
+    world, fleet, control, p = episode.world, episode.fleet, episode.control, episode.rates.p
+    now = t - params.el_lag
     base, b_cons = graph.base, params.b_cons
     for k in range(crews.crew.shape[0]):  # 1. handovers
         r = crews.relief[k]
@@ -226,6 +226,7 @@ def plan_tours(
             control.kinds[i] = Act.CHARGE
             if planner.mode == Mode.CHARGING and agent.battery >= params.b_max:
                 finish_charge(i, planner, fleet, params)  # counts the charge, once
+    return 0
 
 
 @kernel

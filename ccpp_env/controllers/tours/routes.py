@@ -17,8 +17,8 @@ and each node periodically. ``plan_tours`` turns that into routes:
 
 3. **Slots.** A walk swept at sigma_w = L_w / T_w nodes per tick needs ceil(sigma_w) cursors
    (slots), spaced evenly along it and moving at sigma_w / ceil(sigma_w) <= 1 node per tick.
-   Each slot is crewed by one robot at a time (``ccpp_env.planning.crews``); the robots that no
-   slot needs stay at the base.
+   Each slot is crewed by one robot at a time (``crews.py``); the robots that no slot needs
+   stay at the base.
 
 Everything here is fixed by the map, P_v, D_req and the battery: the routes read no dirt.
 """
@@ -36,7 +36,7 @@ from ccpp_env.core.jit import kernel
 
 
 class Routes(NamedTuple):
-    """The centralised planner's routes (empty arrays for every other controller).
+    """The centralised planner's routes: its constants (``Static.controller``).
 
     Attributes:
         walk: (total,) int64 the nodes of every walk, concatenated; within a walk each node
@@ -58,19 +58,6 @@ class Routes(NamedTuple):
     far: int
 
 
-def no_routes() -> Routes:
-    """The routes of a controller that has none."""
-    return Routes(
-        walk=np.zeros(0, dtype=np.int64),
-        walk_start=np.zeros(1, dtype=np.int64),
-        walk_speed=np.zeros(0),
-        slot_walk=np.zeros(0, dtype=np.int64),
-        slot_phase=np.zeros(0),
-        reserve=0.0,
-        far=0,
-    )
-
-
 class Role(IntEnum):
     """What a robot of the ``tours`` planner is doing."""
 
@@ -81,7 +68,7 @@ class Role(IntEnum):
 
 
 class Crews(NamedTuple):
-    """The state of the ``tours`` planner (sized 0 for every other controller).
+    """The state of the ``tours`` planner (``Episode.controller``).
 
     Attributes:
         crew: (n_slots,) int64 the robot on each slot's cursor (-1: none).
@@ -122,8 +109,8 @@ def init_crews(n_slots: int, n_agents: int) -> Crews:
         relief_battery=np.zeros(n_slots),
         crew_battery=np.zeros(n_slots),
         crew_since=np.zeros(n_slots, dtype=np.int64),
-        role=np.zeros(n_agents if n_slots > 0 else 0, dtype=np.int64),
-        slot=np.full(n_agents if n_slots > 0 else 0, -1, dtype=np.int64),
+        role=np.zeros(n_agents, dtype=np.int64),
+        slot=np.full(n_agents, -1, dtype=np.int64),
         search=np.full((n_slots, 3), -1, dtype=np.int64),
     )
 

@@ -1,5 +1,7 @@
 """The one tick loop, ``advance``: every tick of every controller is played here.
 
+The controller plans through the registry's one dispatch (``plan_controller``), which numba
+resolves when it compiles the loop, so each controller compiles the loop with its own plan.
 ``ccpp_env.simulation`` builds the episodes it plays (``build_static``, ``new_episode``);
 ``run_trial`` (through ``Simulation``) calls it from Python, the env and the vector env
 from their one compiled step (``ccpp_env.envs.copies.run_copies``).
@@ -9,12 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ccpp_env.controllers.registry import plan_controller
 from ccpp_env.core.dirt import REMAINING, arrive_dirt
 from ccpp_env.core.jit import borrow, entry
 from ccpp_env.core.metrics import accumulate_metrics
 from ccpp_env.core.world import step_world
 from ccpp_env.planning.codes import Gain
-from ccpp_env.planning.controller import plan_fleet, record_tick
+from ccpp_env.planning.decisions import record_tick
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.presence import update_presence
 from ccpp_env.planning.rates import learn_rates
@@ -26,7 +29,7 @@ def advance(
 ) -> tuple[int, int]:
     """Play ticks until an agent awaits a choice or ``max_ticks`` ticks are complete.
 
-    Each tick: dirt arrives (eq. 1), the fleet plans (``plan_fleet``), the world steps
+    Each tick: dirt arrives (eq. 1), the controller plans (``plan_controller``), the world steps
     (eqs. 3-5), the planners book it, the window sums grow (eqs. 7-8), and each robot's
     ``Gain`` columns add up. A tick whose planning waits for choices stays open
     (``control.tick_open``): the next call plans the awaiting agents with
@@ -50,7 +53,7 @@ def advance(
                 update_presence(t, events, world, fleet, rng)
             control.planned[:] = False
             control.tick_open[0] = True
-        waiting = plan_fleet(t, static, episode, rng)
+        waiting = plan_controller(t, static, episode, rng)
         if waiting > 0:
             return played, waiting
         energy = step_world(world, dirt, order, control.kinds, control.nodes, t)

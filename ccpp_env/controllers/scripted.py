@@ -1,23 +1,27 @@
-"""The paper's agent, tick by tick: action selection, target decision, path generation (Fig. 1).
+"""The paper's agents (strategies ``r`` .. ``amtds-esc``), and the env's strategy mode.
 
-``plan_fleet`` turns the planner state of every agent into this tick's actions;
-``record_tick`` books what the world then did into the trips and recent histories. Each
+Tick by tick: action selection, target decision, path generation (Fig. 1). ``plan_fleet``
+turns the planner state of every agent into this tick's actions; the tick loop's
+``record_tick`` then books what the world did into the trips and recent histories. Each
 agent's plan runs through named phases, top to bottom: finish charging, finish resting,
 arrive, decide (with the Wait and docking checks), then travel (with the Return check). The
 strategies, GPG and the energy-saving tests are called from here and nowhere else in the
-scripted agents, so each equation has one implementation.
+scripted agents, so each equation has one implementation. In the env's strategy mode
+(``Controller.EXTERNAL``) the same phases take the decisions from ``control.choices``.
 """
 
 from __future__ import annotations
 
 from enum import IntEnum
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from ccpp_env.controllers.unit import Unit
+from ccpp_env.core.graph import Graph
 from ccpp_env.core.jit import inline_kernel, kernel
-from ccpp_env.core.world import Act, World
+from ccpp_env.core.world import Act
 from ccpp_env.planning.codes import NO_CHOICE, Check, Choice, Controller, Mode, Stat, Trip
-from ccpp_env.planning.crews import plan_tours
 from ccpp_env.planning.decisions import (
     external_target,
     finish_charge,
@@ -31,9 +35,12 @@ from ccpp_env.planning.decisions import (
 )
 from ccpp_env.planning.episode import Episode, Static
 from ccpp_env.planning.fleet import Control, Fleet, PlanParams
-from ccpp_env.planning.moves import plan_moves
+from ccpp_env.planning.neighbourhood import ClassRows, build_class_rows
 from ccpp_env.planning.paths import check_trip, next_step
 from ccpp_env.planning.presence import Presence
+
+if TYPE_CHECKING:
+    from ccpp_env.config import ModelConfig
 
 
 class Phase(IntEnum):
@@ -174,8 +181,7 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
     resting, arrive, decide, the Return check, one GPG step. The common case, a robot on
     its way, runs in this loop; the phases are called only when due.
 
-    ``Controller.MOVES`` plans each robot from its ``Action`` in ``control.choices``
-    (``ccpp_env.planning.moves``). With ``Controller.EXTERNAL`` the decisions and the Return
+    With ``Controller.EXTERNAL`` the decisions and the Return
     checks ("checkpoints", when b < k_return B_max after every T_check ticks of moving) take
     ``control.choices[i]`` (a ``Choice``, with an optional ``control.presets[i]`` target)
     instead; agents without one are left unplanned and marked ``awaiting``. With
@@ -190,13 +196,6 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
     graph, params = static.graph, static.params
     world, fleet, control = episode.world, episode.fleet, episode.control
     now = t - params.el_lag  # the decision time: t - 1 by default
-    if params.controller == Controller.MOVES:
-        plan_moves(now, graph, episode.rates.p, world, fleet, control, params, rng)
-        return 0
-    if params.controller == Controller.TOURS:
-        plan_tours(t, now, graph, episode.rates.p, static.routes, episode.crews, world, fleet,
-                   control, params, rng)  # fmt: skip
-        return 0
     n_awaiting = 0
     for i in range(world.agents.shape[0]):
         if control.planned[i]:
@@ -243,24 +242,35 @@ def plan_fleet(t: int, static: Static, episode: Episode, rng: np.random.Generato
     return n_awaiting
 
 
-@kernel
-def record_tick(fleet: Fleet, world: World, params: PlanParams) -> None:
-    """Book the tick just played: trip sums (eq. 14) and the recent history (eq. 10).
+class ScriptedPlan(NamedTuple):
+    """The constants of the scripted agents (``Static.controller``).
 
-    The recent ring holds the moving ticks only, or every tick, as ``contribution_ticks``
-    says, whoever controls the robot.
+    Attributes:
+        rows: the graph's nodes by dirt class and row (BNPS; one class when P is unknown).
     """
-    t_l = params.t_l
-    for i in range(world.agents.shape[0]):
-        agent = world.agents[i]
-        planner = fleet.planners[i]
-        moved = agent.energy > 0.0
-        if moved:
-            planner.moved_since_charge += 1
-            if planner.mode == Mode.TRAVEL:
-                planner.trip_len += 1
-                planner.trip_dirt += agent.vacuumed
-                planner.trip_energy += agent.energy
-        if moved or not params.moving_ticks_only:
-            fleet.recent[i, planner.recent_count % t_l] = agent.vacuumed
-            planner.recent_count += 1
+
+    rows: ClassRows
+
+
+def build_plan(graph: Graph, config: ModelConfig, d_req: float | None) -> ScriptedPlan:
+    """BNPS's rows, by the map's dirt classes, or one class when P is unknown."""
+    return ScriptedPlan(rows=build_class_rows(graph, graph.p if config.known_p else None))
+
+
+UNIT = Unit(
+    names=("r", "pgs", "rs", "bnps", "amtds", "amtds-esc"),
+    codes=(
+        Controller.R,
+        Controller.PGS,
+        Controller.RS,
+        Controller.BNPS,
+        Controller.AMTDS,
+        Controller.AMTDS_ESC,
+    ),  # fmt: skip
+    summary="the paper's agents: a fixed strategy (R, PGS, RS, BNPS) or AMTDS(/ESC) choosing one",
+    plan=plan_fleet,
+    constants=ScriptedPlan,
+    build=build_plan,
+    action_mode="strategy",
+    mode_code=Controller.EXTERNAL,
+)

@@ -1,4 +1,4 @@
-"""Move-level control (``Controller.MOVES``): one ``Action`` per robot and tick from outside.
+"""The env's move mode (``Controller.MOVES``): one ``Action`` per robot and tick from outside.
 
 STAY cleans the node for free, NORTH/SOUTH/WEST/EAST cross one edge (B_cons), RETURN lets the
 planner drive the robot home along a GPG path and charge it to full, WAIT rests at the base
@@ -11,16 +11,23 @@ travels (``Mode.TRAVEL``) and then charges (``Mode.CHARGING``), as the scripted 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, NamedTuple
+
 import numpy as np
 
+from ccpp_env.controllers.unit import Unit
 from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.core.world import Act, World
-from ccpp_env.planning.codes import FIRST_MOVE, Action, Mode, Trip
+from ccpp_env.planning.codes import FIRST_MOVE, Action, Controller, Mode, Trip
 from ccpp_env.planning.decisions import finish_charge, start_trip
-from ccpp_env.planning.fleet import Control, Fleet, PlanParams
+from ccpp_env.planning.episode import Episode, Static
+from ccpp_env.planning.fleet import Fleet
 from ccpp_env.planning.paths import next_step
 from ccpp_env.planning.presence import Presence
+
+if TYPE_CHECKING:
+    from ccpp_env.config import ModelConfig
 
 
 @inline_kernel
@@ -28,24 +35,21 @@ def _move_is_safe(graph: Graph, agent: np.record, u: int) -> bool:
     return agent.battery - agent.b_cons >= agent.b_cons * distance(graph, u, agent.home)
 
 
-@kernel
-def plan_moves(
-    now: int,
-    graph: Graph,
-    p: np.ndarray,
-    world: World,
-    fleet: Fleet,
-    control: Control,
-    params: PlanParams,
-    rng: np.random.Generator,
-) -> None:
+@inline_kernel
+def plan_moves(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:
     """Plan every agent's tick from its ``Action`` in ``control.choices``; illegal ones STAY.
 
-    A trip home follows GPG with ``p``, the planners' P_v (``Rates.p``).
+    A trip home follows GPG with the planners' P_v (``Rates.p``).
 
     The loop body is written out, not called per agent: a call that takes the state tuples
     costs more than the plan itself.
+
+    Returns:
+        0: no robot awaits a choice (every action is given before the tick).
     """
+    graph, params, p = static.graph, static.params, episode.rates.p
+    world, fleet, control = episode.world, episode.fleet, episode.control
+    now = t - params.el_lag
     for i in range(world.agents.shape[0]):
         agent, planner, action = world.agents[i], fleet.planners[i], control.choices[i]
         control.planned[i] = True
@@ -83,6 +87,7 @@ def plan_moves(
                 control.nodes[i] = u
         elif action == Action.WAIT and pos == base:
             control.kinds[i] = Act.REST
+    return 0
 
 
 @kernel
@@ -109,3 +114,33 @@ def fill_move_masks(
                 masks[i, FIRST_MOVE + k] = 1
         masks[i, Action.RETURN] = pos != agent.home or agent.battery < agent.b_max
         masks[i, Action.WAIT] = pos == agent.home
+
+
+class MovesPlan(NamedTuple):
+    """The constants of move mode: none beyond the shared ones (``Static.controller``)."""
+
+
+def free_patrols(static: Static, episode: Episode) -> None:
+    """Taking over a warm fleet: a robot on its way to a scripted target decides afresh.
+
+    A trip home goes on: the planner drives it, as it does the env's own trips home.
+    """
+    planners = episode.fleet.planners
+    patrol = (planners["mode"] == Mode.TRAVEL) & (planners["trip_kind"] == Trip.PATROL)
+    planners["mode"][patrol] = Mode.DECIDE
+
+
+def _build(graph: Graph, config: ModelConfig, d_req: float | None) -> MovesPlan:
+    return MovesPlan()
+
+
+UNIT = Unit(
+    names=(),
+    summary="the env's move mode: an Action per robot and tick (moves, RETURN, WAIT)",
+    plan=plan_moves,
+    constants=MovesPlan,
+    build=_build,
+    action_mode="move",
+    mode_code=Controller.MOVES,
+    adopt=free_patrols,
+)

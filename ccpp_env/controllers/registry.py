@@ -1,0 +1,107 @@
+"""The controllers, and the one dispatch that calls them (``plan_controller``).
+
+Adding a controller adds its module's name to ``MODULES`` (``docs/architecture.md``,
+"Adding a controller"). The tick loop calls ``plan_controller``, which numba resolves when
+it compiles the loop: to the ``plan`` of the unit whose constants' class
+``Static.controller`` holds. So each controller compiles the tick loop with its own plan
+only, and a run compiles no controller it does not play.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from numba.extending import overload
+
+from ccpp_env.controllers.unit import Unit
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ccpp_env.planning.episode import Episode, Static
+
+#: The modules of ``ccpp_env.controllers`` that declare a ``UNIT``, in the order the docs
+#: and the command line list them.
+MODULES = (
+    "scripted",
+    "moves",
+    "tours",
+)
+#: Every controller.
+CONTROLLERS: tuple[Unit, ...] = tuple(
+    importlib.import_module(f"ccpp_env.controllers.{name}").UNIT for name in MODULES
+)
+
+#: Each strategy name and its ``PlanParams.controller`` code.
+STRATEGIES: dict[str, int] = {
+    name: code for unit in CONTROLLERS for name, code in zip(unit.names, unit.codes, strict=True)
+}
+_BY_NAME = {name: unit for unit in CONTROLLERS for name in unit.names}
+_BY_MODE = {unit.action_mode: unit for unit in CONTROLLERS if unit.action_mode is not None}
+#: The action modes of the env, each played by one controller.
+ACTION_MODES: tuple[str, ...] = tuple(_BY_MODE)
+#: The unit of each constants' class (``unit_of``, the dispatch).
+_BY_CONSTANTS: dict[type, Unit] = {unit.constants: unit for unit in CONTROLLERS}
+if len(_BY_CONSTANTS) < len(CONTROLLERS):
+    raise TypeError("two controllers declare one constants class: the dispatch needs one each")
+
+
+def unit_named(strategy: str) -> Unit:
+    """The controller of a strategy name.
+
+    Raises:
+        ValueError: for a name no controller answers to.
+    """
+    if strategy not in _BY_NAME:
+        raise ValueError(f"strategy={strategy!r} is not valid; choose one of {list(_BY_NAME)}")
+    return _BY_NAME[strategy]
+
+
+def unit_for_mode(action_mode: str) -> Unit:
+    """The controller that plays the env's ``action_mode``."""
+    if action_mode not in _BY_MODE:
+        raise ValueError(
+            f"action_mode={action_mode!r} is not valid; choose one of {list(ACTION_MODES)}"
+        )
+    return _BY_MODE[action_mode]
+
+
+def unit_of(static: Static) -> Unit:
+    """The controller whose constants ``static.controller`` holds."""
+    return _BY_CONSTANTS[type(static.controller)]
+
+
+def check_regime(strategy: str, regime: str) -> None:
+    """Refuse a regime the strategy's controller does not run (ValueError)."""
+    unit = unit_named(strategy)
+    if unit.regimes is not None and regime not in unit.regimes:
+        raise ValueError(
+            f"regime={regime!r} is not valid with strategy={strategy!r}: {unit.regime_reason}; "
+            f"use regime={unit.regimes[0]!r}"
+        )
+
+
+def plan_controller(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:
+    """Plan tick t with the controller of ``static.controller`` (in Python: the same call)."""
+    return unit_of(static).plan(t, static, episode, rng)
+
+
+@overload(plan_controller, jit_options={"forceinline": True})
+def _plan_controller(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> Any:
+    """In compiled code: the body of the unit's ``plan``, chosen from the constants' type.
+
+    The plan's own Python function is the implementation, so its code is compiled at one
+    level only, inlined into the tick loop by LLVM (a wrapper that called it cost a level of
+    optimising the whole planner again; numba's own inlining, ``inline="always"``, lost the
+    loop's stores into ``control.gains`` after it: ``tests/test_registry.py``). numba asks
+    the implementation's parameters to be the stub's, annotations included: every ``plan``
+    is ``(t: int, static: Static, episode: Episode, rng: np.random.Generator)``.
+    """
+    return _BY_CONSTANTS[_constants_class(static)].plan.py_func  # type: ignore[attr-defined]
+
+
+def _constants_class(static: Any) -> type:
+    """The class of ``Static.controller`` in numba's type of a ``Static``."""
+    constants: type = static.types[static.fields.index("controller")].instance_class
+    return constants

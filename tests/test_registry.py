@@ -1,0 +1,83 @@
+"""The controllers' registry: every name resolves, one dispatch plays each, the loop after it."""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pytest
+
+import ccpp_env
+from ccpp_env.config import STRATEGIES, ModelConfig
+from ccpp_env.controllers import registry
+from ccpp_env.core.dirt import VACUUMED
+from ccpp_env.planning.codes import Gain
+from ccpp_env.simulation import Simulation, build_static
+
+#: tours on three robots: too few to crew its slots, which these tests do not need
+pytestmark = pytest.mark.filterwarnings("ignore:strategy='tours' needs about:UserWarning")
+
+
+def test_every_strategy_name_and_action_mode_has_one_controller():
+    assert list(STRATEGIES) == [name for unit in registry.CONTROLLERS for name in unit.names]
+    assert set(registry.ACTION_MODES) == {"move", "strategy"}
+    constants = [unit.constants for unit in registry.CONTROLLERS]
+    assert len(set(constants)) == len(constants)
+    for unit in registry.CONTROLLERS:
+        for name in unit.names:
+            assert registry.unit_named(name) is unit
+
+
+def test_every_plan_takes_the_dispatchs_parameters():
+    # numba compiles the plan's own function as the dispatch's implementation
+    stub = inspect.signature(registry.plan_controller).parameters
+    for unit in registry.CONTROLLERS:
+        assert inspect.signature(unit.plan.py_func).parameters == stub, unit.summary
+
+
+def test_an_unknown_strategy_or_mode_is_refused_naming_it():
+    with pytest.raises(ValueError, match="strategy='zigzag' is not valid; choose one of"):
+        ModelConfig(strategy="zigzag")
+    with pytest.raises(ValueError, match="action_mode='fly' is not valid"):
+        registry.unit_for_mode("fly")
+
+
+@pytest.mark.parametrize("strategy", [u.names[0] for u in registry.CONTROLLERS if u.names])
+def test_the_tick_loop_books_the_gains_of_every_controller(strategy, walled_map):
+    # after the controller's plan the loop adds each robot's dirt and energy to its gains
+    config = ModelConfig(strategy=strategy, n_agents=3, b_max=120.0)
+    sim = Simulation(walled_map, config, seed=1, capacity=20)
+    sim.run(1_000)  # ten whole windows of 100 ticks
+    gains, episode = sim.episode.control.gains, sim.episode
+    assert gains[:, Gain.DIRT].sum() == episode.dirt.counters[VACUUMED] > 0
+    assert gains[:, Gain.ENERGY].sum() == pytest.approx(episode.metrics.C[:10].sum() * 100)
+
+
+@pytest.mark.parametrize("unit", registry.CONTROLLERS, ids=registry.MODULES)
+def test_each_controller_builds_its_own_constants_and_state(unit, walled_map):
+    graph = Simulation(walled_map, ModelConfig(n_agents=3), 0, 1).static.graph
+    if unit.action_mode is not None:
+        static = build_static(graph, ModelConfig(n_agents=3), 2.0, action_mode=unit.action_mode)
+    else:
+        static = build_static(graph, ModelConfig(strategy=unit.names[0], n_agents=3), 2.0)
+    assert type(static.controller) is unit.constants
+    assert registry.unit_of(static) is unit
+    state = unit.init(static, ModelConfig(n_agents=3))
+    assert all(isinstance(value, np.ndarray) for value in state)
+
+
+def test_ccpp_compile_warms_every_controller():
+    from ccpp_env.cli.compile import steps
+
+    described = " / ".join(what for what, _ in steps())
+    for unit in registry.CONTROLLERS:
+        assert all(name in described for name in unit.names)
+        assert unit.action_mode is None or f"{unit.action_mode} mode" in described
+
+
+def test_the_env_plays_the_controller_of_its_action_mode():
+    for mode in registry.ACTION_MODES:
+        env = ccpp_env.parallel_env(map_name="d", n_agents=2, action_mode=mode)
+        unit = registry.unit_of(env.static.sim)
+        assert unit is registry.unit_for_mode(mode)
+        assert unit.mode_code == env.static.sim.params.controller
