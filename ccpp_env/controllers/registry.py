@@ -27,6 +27,7 @@ MODULES = (
     "scripted",
     "moves",
     "tours",
+    "boustrophedon",
 )
 #: Every controller.
 CONTROLLERS: tuple[Unit, ...] = tuple(
