@@ -12,7 +12,8 @@ is reused) and, where it says "cold", with a fresh, empty numba cache folder:
   the same run's yardstick for how fast numba compiles on this machine now;
 - ``trial <strategy>``: the first ``run_trial`` of each strategy, cold;
 - ``env move`` / ``env strategy``: the first ``reset`` and ``step`` of ``parallel_env`` in
-  each mode, after a trial compiled in the same cache (what a user who ran a trial waits);
+  move mode, cold (what an RL researcher's first step waits), then in strategy mode in the
+  same cache folder;
 - ``vector env``: the first step of ``CCPPVecEnv`` (4 copies, move mode) after the env;
 - ``pickled env``: the first step of a pickled and restored env, in a warm cache;
 - ``edited command line``: the first trial after appending a function to a copy of the

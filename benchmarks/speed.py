@@ -27,6 +27,7 @@ from numba import njit
 from ccpp_env import MAP_NAMES, STRATEGIES, get_map, run_trial
 from ccpp_env.cli import args as cli_args
 from ccpp_env.config import REGIMES
+from ccpp_env.controllers.registry import unit_named
 from ccpp_env.core.dirt import DirtState, arrive_dirt, init_dirt
 from ccpp_env.reference import BernoulliDirt
 
@@ -96,8 +97,9 @@ def time_trials(args: Args) -> None:
     print(f"{header}  target < {target:.3g} s")
     for strategy in args.strategies.split(","):
         for regime in args.regimes.split(","):
-            if strategy == "tours" and regime != "usual":
-                continue  # tours decides itself which robots rest: it has no regimes
+            runs = unit_named(strategy).regimes  # None: every regime
+            if runs is not None and regime not in runs:
+                continue
             seconds = min(
                 run_trial(args.map, strategy, regime, args.ticks, args.seed, args.agents).seconds
                 for _ in range(args.repeats)

@@ -17,6 +17,7 @@ import pytest
 import ccpp_env
 from ccpp_env.cli import command as cli
 from ccpp_env.config import ModelConfig
+from ccpp_env.controllers import registry
 from ccpp_env.sweep import ResultStore
 from ccpp_env.sweep.report import summarize
 
@@ -119,7 +120,7 @@ def test_every_model_field_has_an_option_with_its_docstring_and_default(capsys):
         shown = "none" if field.default is None else str(field.default).lower()
         assert f"(default: {shown})" in action.help.lower(), field.name
     assert "--agents" in actions["n_agents"].option_strings
-    assert "{r,pgs,rs,bnps,amtds,amtds-esc,tours}" == actions["strategy"].metavar
+    assert "{" + ",".join(registry.STRATEGIES) + "}" == actions["strategy"].metavar  # every one
     assert "--no-update-on-forced" in actions["update_on_forced"].option_strings
     assert cli.main(["run", "--help"]) == 0
     out = capsys.readouterr().out

@@ -13,15 +13,21 @@ from grids import grid
 
 import ccpp_env
 from ccpp_env.config import ModelConfig
+from ccpp_env.controllers import registry
 from ccpp_env.planning.codes import Stat
 from ccpp_env.simulation import Simulation
 
 STRATEGIES = list(ccpp_env.PAPER_STRATEGIES)
-#: Every controller of run_trial: the paper's strategies under every regime, and the planner.
-EVERY_CONTROLLER = [(s, r) for s in STRATEGIES for r in ccpp_env.REGIMES] + [("tours", "usual")]
+#: Every controller of run_trial (the registry's) under every regime it runs.
+EVERY_CONTROLLER = [
+    (name, regime)
+    for unit in registry.CONTROLLERS
+    for name in unit.names
+    for regime in unit.regimes or ccpp_env.REGIMES
+]
 CONTROLLERS = [
     *grid(STRATEGIES, ccpp_env.REGIMES),
-    ("tours", "usual"),
+    *((s, r) for s, r in EVERY_CONTROLLER if s not in STRATEGIES),
 ]  # parametrize: the rest slow
 # Small-map settings under which every regime acts within a few thousand ticks.
 SMALL = dict(b_max=90.0, n_range=6, t_check=10, t_wait=5, d_th=2)

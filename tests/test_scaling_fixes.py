@@ -185,8 +185,8 @@ def reference_trial(grid: ccpp_env.GridMap, strategy: str, seed: int, table: np.
     assert sim.static.graph.open_grid and table.shape == (m, m)  # open grids of one shape
     graph = sim.static.graph._replace(open_grid=False, dist=table)
     sim.static = sim.static._replace(graph=graph)
-    search = sim.episode.controller.search
-    if search.shape[0] == 0:
+    search = getattr(sim.episode.controller, "search", None)  # tours' meeting searches
+    if search is None:
         sim.run(TICKS)
     else:
         for _ in range(TICKS):
