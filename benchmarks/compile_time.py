@@ -11,9 +11,10 @@ is reused) and, where it says "cold", with a fresh, empty numba cache folder:
 - ``reference``: a small numba function (a breadth-first search over a grid) compiled cold,
   the same run's yardstick for how fast numba compiles on this machine now;
 - ``trial <strategy>``: the first ``run_trial`` of each strategy, cold;
-- ``env move`` / ``env strategy``: the first ``reset`` and ``step`` of ``parallel_env`` in
-  move mode, cold (what an RL researcher's first step waits), then in strategy mode in the
-  same cache folder;
+- ``env move (cold)``: the first ``reset`` and ``step`` of ``parallel_env`` in move mode,
+  cold: what an RL researcher's first step waits;
+- ``env move`` / ``env strategy``: the same in each mode, after a trial of ``r`` compiled in
+  the same cache (what a user who ran a trial waits);
 - ``vector env``: the first step of ``CCPPVecEnv`` (4 copies, move mode) after the env;
 - ``pickled env``: the first step of a pickled and restored env, in a warm cache;
 - ``edited command line``: the first trial after appending a function to a copy of the
@@ -80,6 +81,14 @@ import ccpp_env
 ccpp_env.run_trial({map!r}, "r", "usual", ticks=10, seed=0)
 start = time.perf_counter()
 env = ccpp_env.parallel_env(map_name={map!r}, action_mode={mode!r})
+env.reset(seed=0)
+env.step({{agent: 0 for agent in env.agents}})
+"""
+
+ENV_COLD = """
+import ccpp_env
+start = time.perf_counter()
+env = ccpp_env.parallel_env(map_name={map!r}, action_mode="move")
 env.reset(seed=0)
 env.step({{agent: 0 for agent in env.agents}})
 """
@@ -164,6 +173,8 @@ def main(argv: list[str] | None = None) -> int:
             cache = folder / f"trial-{strategy}"
             trial = TRIAL.format(map=args.map, strategy=strategy)
             row(f"trial {strategy} (cold)", measure(trial, cache, source))
+        cold = ENV_COLD.format(map=args.map)
+        row("env move (cold)", measure(cold, folder / "env-cold", source))
         shared = folder / "shared"
         for mode in ("move", "strategy"):
             row(f"env {mode}", measure(ENV.format(map=args.map, mode=mode), shared, source))

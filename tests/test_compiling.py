@@ -84,11 +84,12 @@ def test_each_controller_compiles_once_for_trials_the_env_and_its_copies():
         assert len(found) == len(set(found)) == len(function.signatures), function
 
 
-def _compile_event(name: str, module: str, status: event.EventStatus) -> event.Event:
+def _compile_event(
+    name: str, module: str, status: event.EventStatus, args: tuple = ()
+) -> event.Event:
     function = SimpleNamespace(__name__=name, __module__=module)
-    return event.Event(
-        "numba:compile", status, data={"dispatcher": SimpleNamespace(py_func=function)}
-    )
+    data = {"dispatcher": SimpleNamespace(py_func=function), "args": args}
+    return event.Event("numba:compile", status, data=data)
 
 
 def test_a_compile_of_the_tick_loop_says_so_once_whoever_starts_it(caplog):
@@ -107,7 +108,29 @@ def test_a_compile_of_the_tick_loop_says_so_once_whoever_starts_it(caplog):
     lines = [record.getMessage() for record in caplog.records]
     assert notice.announced == ["advance", "run_copies"] and len(lines) == 2
     assert "compiling the simulation's tick loop (advance)" in lines[0]
-    assert "up to 120 s" in lines[0] and jit.numba.config.CACHE_DIR in lines[0]
+    assert "about 120 s" in lines[0] and jit.numba.config.CACHE_DIR in lines[0]
+
+
+@pytest.mark.filterwarnings("ignore:strategy='tours' needs about")
+def test_the_notice_names_the_controller_and_its_seconds(caplog):
+    from numba import typeof
+
+    from ccpp_env.config import ModelConfig
+    from ccpp_env.controllers.registry import unit_named
+    from ccpp_env.simulation import Simulation
+
+    sim = Simulation(ccpp_env.get_map("d"), ModelConfig(strategy="tours", n_agents=3), 0, 1)
+    args = (typeof(sim.static), typeof(sim.episode))
+    notice = jit.CompileNotice()
+    with caplog.at_level(logging.WARNING, logger="ccpp_env"):
+        for name, module in [("advance", "ccpp_env.controllers.tick"),
+                             ("run_copies", "ccpp_env.envs.copies")]:  # fmt: skip
+            notice.on_start(_compile_event(name, module, event.EventStatus.START, args))
+            notice.on_end(_compile_event(name, module, event.EventStatus.END, args))
+    seconds = unit_named("tours").compile_seconds
+    advance_line, env_line = (record.getMessage() for record in caplog.records)
+    assert "(advance) for tours, once" in advance_line and f"about {seconds} s" in advance_line
+    assert f"about {seconds + jit.ANNOUNCED['run_copies'][1]} s" in env_line
 
 
 @pytest.mark.parametrize("name", sorted(jit.ANNOUNCED))

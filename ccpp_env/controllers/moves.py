@@ -143,4 +143,5 @@ UNIT = Unit(
     action_mode="move",
     mode_code=Controller.MOVES,
     adopt=free_patrols,
+    compile_seconds=10,
 )

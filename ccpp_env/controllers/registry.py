@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from numba.extending import overload
 
 from ccpp_env.controllers.unit import Unit
+from ccpp_env.core import jit
 
 if TYPE_CHECKING:
     import numpy as np
@@ -46,6 +47,15 @@ ACTION_MODES: tuple[str, ...] = tuple(_BY_MODE)
 _BY_CONSTANTS: dict[type, Unit] = {unit.constants: unit for unit in CONTROLLERS}
 if len(_BY_CONSTANTS) < len(CONTROLLERS):
     raise TypeError("two controllers declare one constants class: the dispatch needs one each")
+
+
+jit.COMPILE_SECONDS.update(
+    {
+        unit.constants: (" and ".join(part for part in ("/".join(unit.names), unit.action_mode
+                         and f"the env's {unit.action_mode} mode") if part), unit.compile_seconds)
+        for unit in CONTROLLERS
+    }
+)  # fmt: skip
 
 
 def unit_named(strategy: str) -> Unit:
@@ -83,12 +93,16 @@ def check_regime(strategy: str, regime: str) -> None:
         )
 
 
+#: The dispatch's options: inlined by LLVM, and compiled as every kernel is.
+INLINED: Any = {"forceinline": True, **jit.OPTIONS}
+
+
 def plan_controller(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:
     """Plan tick t with the controller of ``static.controller`` (in Python: the same call)."""
     return unit_of(static).plan(t, static, episode, rng)
 
 
-@overload(plan_controller, jit_options={"forceinline": True})
+@overload(plan_controller, jit_options=INLINED)
 def _plan_controller(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> Any:
     """In compiled code: the body of the unit's ``plan``, chosen from the constants' type.
 

@@ -273,4 +273,5 @@ UNIT = Unit(
     build=build_plan,
     action_mode="strategy",
     mode_code=Controller.EXTERNAL,
+    compile_seconds=120,
 )

@@ -64,6 +64,8 @@ class Unit:
             None: the evaluation plays it in the simulation, from the env's start state.
         adopt: ``adopt(static, episode)`` takes over a fleet another controller ran (a warm
             start): its state is ``init``'s, the robots are where that fleet left them.
+        compile_seconds: about how long the tick loop with its plan takes to compile from an
+            empty cache on 2 cores (``benchmarks/compile_time.py``), for the compile's notice.
     """
 
     names: tuple[str, ...]
@@ -80,6 +82,7 @@ class Unit:
     action_mode: str | None = None
     mode_code: int = -1
     adopt: Callable[[Static, Episode], None] = field(default=_keep)
+    compile_seconds: int = 30
 
     def __post_init__(self) -> None:
         if len(self.codes) != len(self.names):

@@ -104,16 +104,40 @@ if not os.environ.get("NUMBA_CACHE_DIR"):  # a user's choice wins
     numba.config.CACHE_DIR = str(_cache_dir)  # type: ignore[attr-defined]  # set at import
 
 
-#: The functions Python calls first, what each is, and about how many seconds each takes to
-#: compile from an empty cache on 2 cores (``benchmarks/compile_time.py``).
+#: The functions Python calls first, what each is, and the seconds each adds on 2 cores to
+#: compiling the tick loop of the controller it plays (``benchmarks/compile_time.py``).
 ANNOUNCED = {
-    "advance": ("the simulation's tick loop", 120),
-    "run_copies": ("the env's reset and step", 30),
+    "advance": ("the simulation's tick loop", 0),
+    "run_copies": ("the env's reset and step", 15),
 }
+
+#: Per controller, by the class of its constants: its name and about how many seconds its
+#: tick loop takes to compile from an empty cache on 2 cores (``Unit.compile_seconds``;
+#: ``ccpp_env.controllers.registry`` fills it).
+COMPILE_SECONDS: dict[type, tuple[str, int]] = {}
+
+
+def _controller_of(numba_type: Any) -> tuple[str, int] | None:
+    """The entry of ``COMPILE_SECONDS`` whose class is in a compile's argument types."""
+    cls = getattr(numba_type, "instance_class", None)  # a NamedTuple's type has its class
+    if isinstance(numba_type, types.BaseNamedTuple) and cls in COMPILE_SECONDS:
+        return COMPILE_SECONDS[cls]
+    if isinstance(numba_type, tuple):
+        inner: list[Any] = list(numba_type)
+    else:
+        inner = list(getattr(numba_type, "types", None) or [getattr(numba_type, "dtype", None)])
+    for item in inner:
+        found = _controller_of(item) if item is not None else None
+        if found is not None:
+            return found
+    return None
 
 
 class CompileNotice(event.Listener):
     """One line on the ``ccpp_env`` logger when a function of ``ANNOUNCED`` compiles.
+
+    The line names the controller whose tick loop compiles (each compiles its own) and the
+    seconds it takes, from ``COMPILE_SECONDS``.
 
     numba reports a compile only on a cache miss, so the line appears on the first run after
     an install or a change of the compiled code, whichever call started it (a library call,
@@ -131,12 +155,13 @@ class CompileNotice(event.Listener):
         function = getattr(event_.data["dispatcher"], "py_func", None)
         name = getattr(function, "__name__", "")
         if self.depth == 1 and name in ANNOUNCED and function.__module__.startswith("ccpp_env"):
-            what, seconds = ANNOUNCED[name]
+            what, extra = ANNOUNCED[name]
+            controller, seconds = _controller_of(event_.data.get("args")) or ("its controller", 120)
             self.announced.append(name)
             logging.getLogger("ccpp_env").warning(
-                "ccpp_env: compiling %s (%s), once per version of the code: up to %d s on 2 "
-                "cores; later runs load it from %s", what, name, seconds,
-                numba.config.CACHE_DIR,  # type: ignore[attr-defined]
+                "ccpp_env: compiling %s (%s) for %s, once per version of the code: "
+                "about %d s on 2 cores; later runs load it from %s", what, name, controller,
+                seconds + extra, numba.config.CACHE_DIR,  # type: ignore[attr-defined]
             )  # fmt: skip
 
     def on_end(self, event_: event.Event) -> None:
@@ -148,8 +173,10 @@ NOTICE = CompileNotice()
 event.register("numba:compile", NOTICE)
 
 
-#: The options of every compiled function of the package.
-_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "nogil": True}
+#: The options of every compiled function of the package besides caching (numpy's error
+#: model: a division by zero gives inf or NaN, with no test and no exception path).
+OPTIONS: dict[str, Any] = {"error_model": "numpy", "nogil": True}
+_OPTIONS: dict[str, Any] = {"cache": True, **OPTIONS}
 
 
 class Kernel(CPUDispatcher):
