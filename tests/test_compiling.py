@@ -11,7 +11,6 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from numba.core import event
-from numba.core import types as nb_types
 
 import ccpp_env
 from ccpp_env.controllers.registry import CONTROLLERS
@@ -55,17 +54,6 @@ def _play(env: ccpp_env.envs.CCPPEnv, steps: int) -> None:
         observations, *_ = env.step(actions)
 
 
-def _controllers_of(numba_type: object) -> list[type]:
-    """The controllers' constants classes found in a compiled signature's types."""
-    if isinstance(numba_type, nb_types.BaseNamedTuple) and numba_type.instance_class in UNITS:
-        return [numba_type.instance_class]
-    if isinstance(numba_type, tuple):  # a signature
-        inner = list(numba_type)
-    else:
-        inner = getattr(numba_type, "types", None) or [getattr(numba_type, "dtype", None)]
-    return [found for t in inner if t is not None for found in _controllers_of(t)]
-
-
 UNITS = {unit.constants for unit in CONTROLLERS}
 
 
@@ -80,7 +68,7 @@ def test_each_controller_compiles_once_for_trials_the_env_and_its_copies():
     # one specialisation per controller: a read-only array made writable by a copy, or a
     # second array type, would add one
     for function in (advance, run_copies):
-        found = [c for signature in function.signatures for c in _controllers_of(signature)]
+        found = [c for signature in function.signatures for c in jit.classes_in(signature, UNITS)]
         assert len(found) == len(set(found)) == len(function.signatures), function
 
 

@@ -27,8 +27,8 @@ from pathlib import Path
 from ccpp_env.cli.compile import add_compile
 from ccpp_env.cli.diagnose import add_diagnose
 from ccpp_env.cli.options import (
-    UsageError,
     add_model_options,
+    map_file_text,
     model_options,
     split_assignment,
     window_of,
@@ -80,14 +80,7 @@ def add_run(commands: argparse._SubParsersAction) -> None:
 
 def run_command(args: argparse.Namespace) -> int:
     """Run the trial of ``ccpp run`` and print its results."""
-    map_str = None
-    if args.map_file is not None:
-        if args.map is not None:
-            raise UsageError("give --map or --map-file, not both")
-        try:
-            map_str = args.map_file.read_text(encoding="utf-8")
-        except OSError as error:
-            raise UsageError(f"--map-file: cannot read {args.map_file}: {error.strerror}") from None
+    map_str = map_file_text(args)
     map_options = {}
     for item in args.map_option:
         name, text = split_assignment(item, "--map-option")

@@ -125,6 +125,19 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def map_file_text(args: argparse.Namespace) -> str | None:
+    """The text of ``--map-file`` (None without one); ``--map`` beside it is refused."""
+    if args.map_file is None:
+        return None
+    if args.map is not None:
+        raise UsageError("give --map or --map-file, not both")
+    try:
+        text: str = args.map_file.read_text(encoding="utf-8")
+    except OSError as error:
+        raise UsageError(f"--map-file: cannot read {args.map_file}: {error.strerror}") from None
+    return text
+
+
 def split_assignment(item: str, what: str) -> tuple[str, str]:
     """``NAME=VALUE`` as (name with ``_`` for ``-``, value); ``what`` names the option."""
     name, sep, value = item.partition("=")

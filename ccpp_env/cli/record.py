@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.cli.options import UsageError, add_model_options, model_options
+from ccpp_env.cli.options import UsageError, add_model_options, map_file_text, model_options
 from ccpp_env.config import ModelConfig
 from ccpp_env.envs.parallel import CCPPEnv
 from ccpp_env.envs.recording import check_animation_path, save_animation
@@ -89,15 +89,8 @@ def _integer(option: str, value: int, minimum: int, maximum: int | None = None) 
 
 
 def _map(args: argparse.Namespace) -> GridMap:
-    if args.map_file is None:
-        return resolve_map(args.map or "b")
-    if args.map is not None:
-        raise UsageError("give --map or --map-file, not both")
-    try:
-        text = args.map_file.read_text(encoding="utf-8")
-    except OSError as error:
-        raise UsageError(f"--map-file: cannot read {args.map_file}: {error.strerror}") from None
-    return resolve_map(map_str=text)
+    text = map_file_text(args)
+    return resolve_map(args.map or "b") if text is None else resolve_map(map_str=text)
 
 
 def record_command(args: argparse.Namespace) -> int:

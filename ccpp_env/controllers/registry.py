@@ -50,12 +50,8 @@ if len(_BY_CONSTANTS) < len(CONTROLLERS):
 
 
 jit.COMPILE_SECONDS.update(
-    {
-        unit.constants: (" and ".join(part for part in ("/".join(unit.names), unit.action_mode
-                         and f"the env's {unit.action_mode} mode") if part), unit.compile_seconds)
-        for unit in CONTROLLERS
-    }
-)  # fmt: skip
+    {unit.constants: (unit.label, unit.compile_seconds) for unit in CONTROLLERS}
+)
 
 
 def unit_named(strategy: str) -> Unit:

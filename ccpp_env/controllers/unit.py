@@ -84,6 +84,12 @@ class Unit:
     adopt: Callable[[Static, Episode], None] = field(default=_keep)
     compile_seconds: int = 30
 
+    @property
+    def label(self) -> str:
+        """Its names and its action mode, for messages (e.g. "the env's move mode")."""
+        mode = f"the env's {self.action_mode} mode" if self.action_mode else ""
+        return " and ".join(part for part in ("/".join(self.names), mode) if part)
+
     def __post_init__(self) -> None:
         if len(self.codes) != len(self.names):
             raise ValueError(

@@ -26,7 +26,7 @@ import hashlib
 import inspect
 import logging
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Container, Iterable
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
@@ -117,20 +117,19 @@ ANNOUNCED = {
 COMPILE_SECONDS: dict[type, tuple[str, int]] = {}
 
 
-def _controller_of(numba_type: Any) -> tuple[str, int] | None:
-    """The entry of ``COMPILE_SECONDS`` whose class is in a compile's argument types."""
-    cls = getattr(numba_type, "instance_class", None)  # a NamedTuple's type has its class
-    if isinstance(numba_type, types.BaseNamedTuple) and cls in COMPILE_SECONDS:
-        return COMPILE_SECONDS[cls]
+def classes_in(numba_type: Any, wanted: Container[type]) -> list[type]:
+    """The NamedTuple classes of ``wanted`` in a numba type or a signature, outermost first.
+
+    Walks tuples' members and containers' item types.
+    """
+    cls: type | None = getattr(numba_type, "instance_class", None)  # a NamedTuple type's class
+    if isinstance(numba_type, types.BaseNamedTuple) and cls is not None and cls in wanted:
+        return [cls]
     if isinstance(numba_type, tuple):
         inner: list[Any] = list(numba_type)
     else:
         inner = list(getattr(numba_type, "types", None) or [getattr(numba_type, "dtype", None)])
-    for item in inner:
-        found = _controller_of(item) if item is not None else None
-        if found is not None:
-            return found
-    return None
+    return [found for item in inner if item is not None for found in classes_in(item, wanted)]
 
 
 class CompileNotice(event.Listener):
@@ -156,7 +155,8 @@ class CompileNotice(event.Listener):
         name = getattr(function, "__name__", "")
         if self.depth == 1 and name in ANNOUNCED and function.__module__.startswith("ccpp_env"):
             what, extra = ANNOUNCED[name]
-            controller, seconds = _controller_of(event_.data.get("args")) or ("its controller", 120)
+            found = classes_in(event_.data.get("args", ()), COMPILE_SECONDS)
+            controller, seconds = COMPILE_SECONDS[found[0]] if found else ("its controller", 120)
             self.announced.append(name)
             logging.getLogger("ccpp_env").warning(
                 "ccpp_env: compiling %s (%s) for %s, once per version of the code: "
