@@ -132,7 +132,7 @@ def test_the_compiled_code_imports_only_compiled_code():
 
 def test_every_module_that_compiles_is_in_the_cache_key():
     kernels = {path.relative_to(REPO).as_posix() for path in kernel_sources()}
-    pattern = re.compile(r"^@(kernel|inline_kernel|entry|njit|jit|borrow)\b", re.MULTILINE)
+    pattern = re.compile(r"^@(\w*kernel|\w*entry|njit|jit)\b", re.MULTILINE)
     compiling = {module for module in MODULES if pattern.search((REPO / module).read_text())}
     assert compiling - kernels == set(), "compiled outside KERNEL_PACKAGES / KERNEL_MODULES"
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import copy
 import logging
 import os
@@ -14,6 +15,7 @@ from numba.core import event
 
 import ccpp_env
 from ccpp_env.controllers.registry import CONTROLLERS
+from ccpp_env.controllers.registry import INLINED as REGISTRY_INLINED
 from ccpp_env.controllers.tick import advance
 from ccpp_env.core import jit
 from ccpp_env.envs.copies import run_copies
@@ -96,7 +98,8 @@ def test_a_compile_of_the_tick_loop_says_so_once_whoever_starts_it(caplog):
     lines = [record.getMessage() for record in caplog.records]
     assert notice.announced == ["advance", "run_copies"] and len(lines) == 2
     assert "compiling the simulation's tick loop (advance)" in lines[0]
-    assert "about 120 s" in lines[0] and jit.numba.config.CACHE_DIR in lines[0]
+    slowest = max(seconds for _, seconds in jit.COMPILE_SECONDS.values())  # no controller known
+    assert f"about {slowest} s" in lines[0] and jit.numba.config.CACHE_DIR in lines[0]
 
 
 @pytest.mark.filterwarnings("ignore:strategy='tours' needs about")
@@ -129,3 +132,54 @@ def test_every_announced_function_exists_and_is_an_entry(name):
         function.py_func.__name__ == name
         and function.targetoptions.get("no_cpython_wrapper") is None
     )
+
+
+def module_name(path: str) -> str:
+    """The module of a file under ``ccpp_env/``."""
+    return "ccpp_env." + path.removesuffix(".py").replace("/", ".").removesuffix(".__init__")
+
+
+def _compiled_functions() -> dict[str, tuple[ast.FunctionDef, str, bool]]:
+    """Every compiled function of the package: (its syntax, its file, whether it counts)."""
+    found = {}
+    for path in jit.kernel_sources():
+        for node in ast.parse(path.read_text()).body:
+            if not isinstance(node, ast.FunctionDef):
+                continue
+            names = [d.id for d in node.decorator_list if isinstance(d, ast.Name)]
+            decorator = next((n for n in names if n.endswith(("kernel", "entry"))), None)
+            if decorator is not None:
+                counted = decorator.startswith("allocating_")
+                found[node.name] = (node, path.relative_to(jit._ROOT).as_posix(), counted)
+    return found
+
+
+def _returns_arrays(function: ast.FunctionDef) -> bool:
+    assert function.returns is not None, f"{function.name} has no return annotation"
+    return "ndarray" in ast.unparse(function.returns)
+
+
+def test_arrays_pass_back_only_between_functions_that_count_references():
+    # An uncounted function never frees an array a call returns to it, and a counted one
+    # frees an array an uncounted call returned without counting it: so a function that
+    # returns an array, and every compiled caller of it, counts (``jit.UNCOUNTED``).
+    functions = _compiled_functions()
+    assert {"advance", "plan_fleet", "target_repulsive", "observe"} <= set(functions)
+    returning = {name for name, (node, _, _) in functions.items() if _returns_arrays(node)}
+    assert returning == {"_bfs_table", "_open_sums", "closed_walk"}
+    for name, (node, path, counted) in functions.items():
+        called = {c.func.id for c in ast.walk(node) if isinstance(c, ast.Call)
+                  and isinstance(c.func, ast.Name)}  # fmt: skip
+        for callee in sorted(called & returning):
+            assert counted, f"{path}: {name} takes an array from {callee}: allocating_kernel"
+        if name in returning:
+            assert counted, f"{path}: {name} returns an array: make it an allocating_kernel"
+
+
+def test_the_decorators_count_references_as_they_say():
+    functions = _compiled_functions()
+    compiled = {name: getattr(__import__(module_name(path), fromlist=[name]), name)
+                for name, (_, path, _) in functions.items()}  # fmt: skip
+    for name, (_, _, counted) in functions.items():
+        assert compiled[name].targetoptions.get("_nrt", True) is counted, name
+    assert REGISTRY_INLINED.get("_nrt") is False  # the controllers' plans count nothing

@@ -163,5 +163,5 @@ UNIT = Unit(
     init=init,
     regimes=("usual",),
     regime_reason="its robots never rest: the regimes' rests are the scripted agents'",
-    compile_seconds=15,
+    compile_seconds=10,
 )

@@ -90,7 +90,7 @@ def check_regime(strategy: str, regime: str) -> None:
 
 
 #: The dispatch's options: inlined by LLVM, and compiled as every kernel is.
-INLINED: Any = {"forceinline": True, **jit.OPTIONS}
+INLINED: Any = {"forceinline": True, **jit.OPTIONS, **jit.UNCOUNTED}
 
 
 def plan_controller(t: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:

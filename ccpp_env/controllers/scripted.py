@@ -83,12 +83,14 @@ def _arrive(i: int, planner: np.record, fleet: Fleet, control: Control, params: 
     return Phase.ON
 
 
-@inline_kernel
+@kernel
 def _decide(i: int, now: int, static: Static, episode: Episode, rng: np.random.Generator) -> int:
     """Choose the next target and check it: battery, then the pending Wait or docking check.
 
     The strategy is AMTDS's choice (eq. 15), the fixed strategy, or an external choice; the
-    energy-saving checks run eqs. (9)-(13) on the chosen target.
+    energy-saving checks run eqs. (9)-(13) on the chosen target. A ``kernel``, not inlined:
+    once per trip, it is the one call that holds the decision's steps, which are inlined
+    into it (``ccpp_env.core.jit.inline_kernel``).
     """
     graph, params = static.graph, static.params
     world, fleet, control = episode.world, episode.fleet, episode.control
@@ -100,7 +102,8 @@ def _decide(i: int, now: int, static: Static, episode: Episode, rng: np.random.G
             return Phase.AWAITING
         at_base = pos == agent.home
         if choice == Choice.WAIT and at_base:
-            if start_rest(planner, fleet.stats, i, Check.WAIT, params.t_wait, params):
+            wait = Check.WAIT.value  # an int, as the scripted agents pass: one compiled variant
+            if start_rest(planner, fleet.stats, i, wait, params.t_wait, params):
                 return Phase.PLANNED
         if choice == Choice.RETURN and at_base and agent.battery < agent.b_max:
             return _charge(planner, control, i)
@@ -273,5 +276,5 @@ UNIT = Unit(
     build=build_plan,
     action_mode="strategy",
     mode_code=Controller.EXTERNAL,
-    compile_seconds=120,
+    compile_seconds=30,
 )

@@ -13,7 +13,7 @@ import numpy as np
 
 from ccpp_env.controllers.registry import plan_controller
 from ccpp_env.core.dirt import REMAINING, arrive_dirt
-from ccpp_env.core.jit import borrow, entry
+from ccpp_env.core.jit import entry
 from ccpp_env.core.metrics import accumulate_metrics
 from ccpp_env.core.world import step_world
 from ccpp_env.planning.codes import Gain
@@ -38,7 +38,6 @@ def advance(
     Returns:
         (ticks completed, agents awaiting a choice).
     """
-    static, episode, rng = borrow(static), borrow(episode), borrow(rng)
     params, events = static.params, static.events
     world, dirt, order, fleet = episode.world, episode.dirt, episode.order, episode.fleet
     metrics, control, rates = episode.metrics, episode.control, episode.rates

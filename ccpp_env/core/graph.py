@@ -22,7 +22,7 @@ from ccpp_env.core.fields import (
     field_from,
     search_into,
 )
-from ccpp_env.core.jit import entry, inline_kernel
+from ccpp_env.core.jit import allocating_entry, inline_kernel
 
 #: Neighbour slots, in this order: north (row - 1), south, west (col - 1), east.
 NEIGHBOUR_OFFSETS = ((-1, 0), (1, 0), (0, -1), (0, 1))
@@ -115,7 +115,7 @@ def distances_from(graph: Graph, node: int) -> np.ndarray:
     return field_from(graph.fields, graph.neighbours, node)
 
 
-@entry
+@allocating_entry
 def _bfs_table(neighbours: np.ndarray) -> np.ndarray:
     m = neighbours.shape[0]
     table = np.empty((m, m), dtype=np.int16)

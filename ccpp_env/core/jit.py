@@ -1,21 +1,23 @@
-"""The numba tooling of the package: its decorators, the cache, record dtypes, ``borrow``.
+"""The numba tooling of the package: its decorators, the cache, record dtypes.
 
-Three decorators say how a function is compiled (``docs/performance.md``, "Compiling", has
+Five decorators say how a function is compiled (``docs/performance.md``, "Compiling", has
 the measurements):
 
-- ``entry``: what Python calls on a hot path (a trial's ``advance``, the env's ``run_copies``);
+- ``entry``: what Python calls on a hot path (a trial's ``advance``), and
+  ``allocating_entry``, one that creates arrays or reads typed lists (the env's ``run_copies``);
 - ``kernel``: a compiled function of its own, without the wrapper Python would call it by
-  (``Kernel``), called by compiled code;
+  (``Kernel``), called by compiled code. It works in the arrays it is given and creates none,
+  so it is compiled without numba's reference counting (``UNCOUNTED``);
 - ``inline_kernel``: a ``kernel`` that LLVM inlines into its callers (the functions called
-  per robot and tick, and the planner's steps that take the whole state).
+  per robot and tick, and the steps of a decision into the decision);
+- ``allocating_kernel``: a ``kernel`` that creates arrays (scratch space of a search), and so
+  keeps the reference counting that frees them.
 
 ``error_model="numpy"`` drops the ZeroDivisionError checks that numba otherwise puts around
-every division and modulo: their exception paths keep numba from pruning reference-count
-updates of the state arrays. The configs validate every divisor on construction, so no check
+every division and modulo. The configs validate every divisor on construction, so no check
 is lost that could fire. ``cache=True`` stores compiled code under ``~/.cache/ccpp_env/``, in
 a folder named by ``kernel_digest``, so only the first run after a change of compiled code
-compiles, and it says so (``CompileNotice``). ``borrow`` removes the reference counting of
-the state arrays inside a compiled entry point (see its docstring).
+compiles, and it says so (``CompileNotice``).
 """
 
 from __future__ import annotations
@@ -26,19 +28,15 @@ import hashlib
 import inspect
 import logging
 import os
-from collections.abc import Callable, Container, Iterable
+from collections.abc import Callable, Container
 from pathlib import Path
-from typing import Any, TypeVar, cast
+from typing import Any
 
 import numba
 import numpy as np
 from numba import njit, types
-from numba.core import cgutils, event
+from numba.core import event
 from numba.core.registry import CPUDispatcher
-from numba.extending import intrinsic, overload
-
-T = TypeVar("T")
-
 
 #: What compiled code is made of: every module of these packages, and these modules (paths
 #: under ``ccpp_env/``). ``tests/test_architecture.py`` checks that every module defining a
@@ -108,7 +106,7 @@ if not os.environ.get("NUMBA_CACHE_DIR"):  # a user's choice wins
 #: compiling the tick loop of the controller it plays (``benchmarks/compile_time.py``).
 ANNOUNCED = {
     "advance": ("the simulation's tick loop", 0),
-    "run_copies": ("the env's reset and step", 15),
+    "run_copies": ("the env's reset and step", 10),
 }
 
 #: Per controller, by the class of its constants: its name and about how many seconds its
@@ -156,7 +154,9 @@ class CompileNotice(event.Listener):
         if self.depth == 1 and name in ANNOUNCED and function.__module__.startswith("ccpp_env"):
             what, extra = ANNOUNCED[name]
             found = classes_in(event_.data.get("args", ()), COMPILE_SECONDS)
-            controller, seconds = COMPILE_SECONDS[found[0]] if found else ("its controller", 120)
+            slowest = max((s for _, s in COMPILE_SECONDS.values()), default=30)
+            unknown = ("its controller", slowest)
+            controller, seconds = COMPILE_SECONDS[found[0]] if found else unknown
             self.announced.append(name)
             logging.getLogger("ccpp_env").warning(
                 "ccpp_env: compiling %s (%s) for %s, once per version of the code: "
@@ -177,6 +177,16 @@ event.register("numba:compile", NOTICE)
 #: model: a division by zero gives inf or NaN, with no test and no exception path).
 OPTIONS: dict[str, Any] = {"error_model": "numpy", "nogil": True}
 _OPTIONS: dict[str, Any] = {"cache": True, **OPTIONS}
+
+#: The options of a function that creates no array: no reference counting. numba otherwise
+#: counts a reference to every array of a tuple each time the code takes the tuple apart
+#: (``episode.world``), and a function of ``(static, episode)`` holds some sixty arrays:
+#: with the counting, the scripted agents' tick loop took 2.3 times as long to compile and
+#: a trial of ``r`` ran 20-40 % slower (``docs/performance.md``). Without it, an array
+#: created in the function, or returned to it by a call, is never freed: numba refuses the
+#: first when it compiles, and the second is what ``allocating_kernel`` is for
+#: (``tests/test_compiling.py`` checks that only such functions pass arrays back).
+UNCOUNTED: dict[str, Any] = {"_nrt": False}
 
 
 class Kernel(CPUDispatcher):
@@ -220,29 +230,50 @@ def _python_entry(kernel: Kernel) -> Any:
 
 def _kernel(function: Callable[..., Any], **options: Any) -> Any:
     wrapperless: dict[str, Any] = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
-    dispatcher = njit(**wrapperless, **_OPTIONS, **options)(function)
+    dispatcher = njit(**{**wrapperless, **_OPTIONS, **UNCOUNTED, **options})(function)
     if isinstance(dispatcher, CPUDispatcher):  # not so under NUMBA_DISABLE_JIT=1
         dispatcher.__class__ = Kernel
     return dispatcher
 
 
 def kernel(function: Callable[..., Any]) -> Any:
-    """Decorator for a compiled function of the core or the planners (a ``Kernel``)."""
-    return _kernel(function)
+    """Decorator for a compiled function of the core or the planners (a ``Kernel``).
+
+    It is never inlined, even into an ``inline_kernel``: numba hands a caller's
+    ``forceinline`` on to every callee that does not set its own, which had inlined the
+    whole planner into the tick loop, and every compiled level above a function optimises
+    and emits it again (``docs/performance.md``, "Compiling").
+    """
+    return _kernel(function, forceinline=False)
 
 
 def inline_kernel(function: Callable[..., Any]) -> Any:
     """A ``kernel`` LLVM inlines into its callers.
 
-    For the functions called per agent and tick: calls of the state tuples flatten hundreds
-    of scalars, so the core runs many times faster with them inlined (``docs/performance.md``).
+    For the functions called per agent and tick, and for the steps of a decision: a call
+    hands on the state tuples as hundreds of scalars, so the core runs many times faster
+    with them inlined. A decision itself (the scripted agents' ``_decide``) is a ``kernel``:
+    called once per trip, it is compiled once instead of at every level above it.
     """
     return _kernel(function, forceinline=True)
 
 
-#: Decorator for a compiled function that Python calls on a hot path (a trial's ``advance``,
-#: the env's ``run_copies``): a plain numba function, with its CPython wrapper.
-entry = njit(**_OPTIONS)
+def allocating_kernel(function: Callable[..., Any]) -> Any:
+    """A ``kernel`` that creates arrays: compiled with numba's reference counting.
+
+    Its own scratch arrays are freed when it returns. An array it returns must be taken
+    by an ``allocating_kernel`` (or Python), which frees it in turn.
+    """
+    return _kernel(function, forceinline=False, _nrt=True)
+
+
+#: Decorator for a compiled function that Python calls on a hot path (a trial's ``advance``):
+#: a plain numba function, with its CPython wrapper, that creates no array (``UNCOUNTED``).
+entry = njit(**_OPTIONS, **UNCOUNTED)
+
+#: An ``entry`` that creates arrays or reads numba's typed containers (the env's
+#: ``run_copies``, which holds its copies in typed lists): with reference counting.
+allocating_entry = njit(**_OPTIONS)
 
 
 def record_dtype(fields: list[tuple[str, type]]) -> np.dtype:
@@ -259,58 +290,3 @@ def record_dtype(fields: list[tuple[str, type]]) -> np.dtype:
     if shadowed:
         raise ValueError(f"record fields {shadowed} shadow attributes of np.record; rename them")
     return np.dtype((np.record, fields), align=True)
-
-
-def borrow(value: T) -> T:
-    """``value`` itself in plain Python; compiled, the same value with unmanaged arrays.
-
-    Every array handed to a compiled call costs a pair of atomic reference-count updates in
-    numba, which the optimiser cannot remove across calls: with the state split into a few
-    dozen arrays that is most of the time of a tick. A compiled entry point that owns its
-    arguments for the whole call (``advance``) borrows them once: the borrowed arrays share
-    data, shape and strides but carry no memory-manager pointer, so the updates become null
-    checks. A ``np.random.Generator`` is borrowed the same way (its draws go to the same bit
-    generator): it is handed to a function per agent and tick. Borrowed values must not
-    outlive the call, so never return or store them.
-    """
-    return value
-
-
-def _unmanaged(context: Any, builder: Any, ty: types.Type, value: Any) -> Any:
-    if isinstance(ty, types.Array):
-        source = context.make_array(ty)(context, builder, value=value)
-        target = context.make_array(ty)(context, builder)
-        target.meminfo = cgutils.get_null_value(target.meminfo.type)
-        target.parent = cgutils.get_null_value(target.parent.type)
-        for name in ("nitems", "itemsize", "data", "shape", "strides"):
-            setattr(target, name, getattr(source, name))
-        return target._getvalue()
-    if isinstance(ty, types.NumPyRandomGeneratorType):
-        # The generator's state lives in its bit generator; only the meminfo is counted.
-        source = cgutils.create_struct_proxy(ty)(context, builder, value=value)
-        target = cgutils.create_struct_proxy(ty)(context, builder)
-        target.bit_generator = source.bit_generator
-        target.meminfo = cgutils.get_null_value(target.meminfo.type)
-        target.parent = cgutils.get_null_value(target.parent.type)
-        return target._getvalue()
-    if isinstance(ty, types.BaseTuple):
-        members = list(cast(Iterable[types.Type], ty))  # a tuple type iterates its members
-        items = [
-            _unmanaged(context, builder, item, builder.extract_value(value, k))
-            for k, item in enumerate(members)
-        ]
-        return context.make_tuple(builder, ty, items)
-    return value
-
-
-@intrinsic
-def _borrow(typingctx: Any, value: types.Type) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return _unmanaged(context, builder, signature.args[0], args[0])
-
-    return value(value), codegen
-
-
-@overload(borrow)
-def _overload_borrow(value):  # noqa: ANN001 - numba matches the implementation's signature
-    return lambda value: _borrow(value)  # type: ignore[call-arg]  # numba supplies typingctx

@@ -24,7 +24,7 @@ from numba.typed import List
 from ccpp_env.controllers.moves import fill_move_masks
 from ccpp_env.controllers.tick import advance
 from ccpp_env.core.dirt import REMAINING
-from ccpp_env.core.jit import entry, kernel
+from ccpp_env.core.jit import allocating_entry, kernel
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
 from ccpp_env.planning.codes import NO_CHOICE, Action, Choice, Controller, Gain, Mode, Trip
 from ccpp_env.planning.decisions import fill_choice_masks
@@ -165,7 +165,7 @@ def _reward(params: RewardParams, gains: np.ndarray, rewards: np.ndarray) -> Non
         rewards[:] = _saturate(total / rewards.shape[0])
 
 
-@entry
+@allocating_entry
 def run_copies(
     statics: Sequence[EnvStatic],
     copies: Sequence[EnvCopy],

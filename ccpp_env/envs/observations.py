@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ccpp_env.core.graph import Graph
-from ccpp_env.core.jit import borrow, kernel
+from ccpp_env.core.jit import allocating_kernel, kernel
 from ccpp_env.core.world import World
 from ccpp_env.planning.codes import Mode, Trip
 from ccpp_env.planning.energy_saving import estimate_requirement, importance, past_rates
@@ -99,7 +99,7 @@ def _squash(x: float) -> float:
     return x / (1.0 + x) if x != math.inf else 1.0
 
 
-@kernel
+@allocating_kernel
 def observe(
     graph: Graph,
     p: np.ndarray,
@@ -119,12 +119,6 @@ def observe(
     ``p``, the robots' P_v (``Rates.p``: the map's, or their estimate); ``rebuild`` (for an
     estimate, which moves) sums the coarse map afresh over every node.
     """
-    graph, world, fleet, coarse_map = (
-        borrow(graph),
-        borrow(world),
-        borrow(fleet),
-        borrow(coarse_map),
-    )
     d_req, n_range, t_s, radius = params
     height, width = graph.node_index.shape
     t = world.clock[0]

@@ -194,8 +194,8 @@ def scripted_return(
     """The paper's Return test (Sec. 4.3.1) at a checkpoint with b < k_return B_max."""
     target = episode.fleet.planners[i].target
     return static.params.use_return and wants_to_save(
-        i, now, target, Check.RETURN, static, episode, rng
-    )
+        i, now, target, Check.RETURN.value, static, episode, rng
+    )  # an int, as every caller passes: one compiled variant
 
 
 @inline_kernel

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ccpp_env.core.jit import kernel
+from ccpp_env.core.jit import allocating_kernel, kernel
 from ccpp_env.planning.strategies import expected_dirt
 
 
-@kernel
+@allocating_kernel
 def estimate_requirement(
     visited_list: np.ndarray,
     n_visited: int,

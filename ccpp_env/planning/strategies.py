@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ccpp_env.core.graph import Graph, distance
-from ccpp_env.core.jit import inline_kernel, kernel
+from ccpp_env.core.jit import allocating_kernel, inline_kernel, kernel
 from ccpp_env.core.visit_order import NONE, VisitOrder
 from ccpp_env.planning.neighbourhood import ClassRows, dirtiest_neighbour
 from ccpp_env.planning.ties import offer
@@ -65,7 +65,7 @@ def _group_member(order: VisitOrder, pos: int, c: int, in_pool: bool, cur: int, 
     return u
 
 
-@kernel
+@allocating_kernel
 def target_pgs(
     order: VisitOrder, t_visit: np.ndarray, t: int, pos: int, n_g: int, rng: np.random.Generator
 ) -> int:
@@ -127,7 +127,7 @@ def target_pgs(
     return pos  # unreachable: j < tied_total
 
 
-@kernel
+@allocating_kernel
 def target_pgs_scan(
     p: np.ndarray,
     t_visit: np.ndarray,
@@ -214,7 +214,7 @@ def _spread(count: np.ndarray, total: int, used: int) -> None:
         total += 2 * below - used
 
 
-@kernel
+@allocating_kernel
 def _open_sums(
     graph: Graph, agents: np.ndarray, i: int, include_self: bool
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -257,7 +257,7 @@ def _agents_search_less(graph: Graph, agents: np.ndarray, n_samples: int) -> boo
     return searches < n_samples
 
 
-@kernel
+@allocating_kernel
 def target_repulsive(
     graph: Graph,
     agents: np.ndarray,

@@ -87,5 +87,5 @@ UNIT = Unit(
     regime_reason="the planner decides itself which robots rest",
     needs_requirement=True,
     adopt=adopt,
-    compile_seconds=25,
+    compile_seconds=15,
 )

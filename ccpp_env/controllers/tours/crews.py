@@ -64,7 +64,7 @@ def predicted_battery(routes: Routes, crews: Crews, params: PlanParams, k: int, 
     return crews.crew_battery[k] - params.b_cons * steps
 
 
-@kernel
+@inline_kernel
 def meeting(
     graph: Graph, routes: Routes, search: np.ndarray, k: int, t: int
 ) -> tuple[int, int, int]:
@@ -125,7 +125,7 @@ def _send_home(i: int, crews: Crews, fleet: Fleet, pos: int, base: int) -> None:
         start_trip(fleet.planners[i], fleet, i, base, -1, Trip.HOME_BATTERY)
 
 
-@kernel
+@inline_kernel
 def _fullest_at_base(world: World, crews: Crews, routes: Routes, params: PlanParams) -> int:
     """A full robot at the base, else the fullest that can still sweep; -1 if none."""
     best, best_battery = -1, -1.0
@@ -139,7 +139,7 @@ def _fullest_at_base(world: World, crews: Crews, routes: Routes, params: PlanPar
     return best if best_battery >= params.b_cons * (2 * routes.far + sweep) else -1
 
 
-@kernel
+@inline_kernel
 def _dispatch(t: int, graph: Graph, routes: Routes, world: World, crews: Crews,
               fleet: Fleet, params: PlanParams) -> None:  # fmt: skip
     b_cons = params.b_cons

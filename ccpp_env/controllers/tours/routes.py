@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ccpp_env.core.graph import Graph, distances_from
-from ccpp_env.core.jit import kernel
+from ccpp_env.core.jit import allocating_kernel
 
 
 class Routes(NamedTuple):
@@ -115,7 +115,7 @@ def init_crews(n_slots: int, n_agents: int) -> Crews:
     )
 
 
-@kernel
+@allocating_kernel
 def closed_walk(neighbours: np.ndarray, member: np.ndarray, start: int) -> np.ndarray:
     """A closed walk from ``start`` through every node with ``member`` set.
 
