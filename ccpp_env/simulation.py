@@ -42,10 +42,15 @@ def build_static(
     Args:
         graph: the graph.
         config: the model parameters.
-        d_req: the requirement in force (None: none).
+        d_req: the requirement in force (None: none; refused here, the one place, for a
+            regime or a controller that needs one: ``ModelConfig.needs_requirement``).
         action_mode: the env's action mode, whose controller plays instead of the config's
             strategy (``ccpp_env.controllers.registry.unit_for_mode``).
         sequential: plan robots that await a choice one at a time (see ``plan_fleet``).
+
+    Raises:
+        ValueError: for a run that needs a D_req without one, and whatever the controller's
+            ``check`` refuses.
     """
     check_sizes(graph, config)
     params = config.plan_params(d_req)._replace(sequential=sequential)
@@ -55,6 +60,14 @@ def build_static(
         unit = unit_for_mode(action_mode)
         params = params._replace(controller=int(unit.mode_code), use_return=True, use_wait=False,
                                  dock=False)  # fmt: skip
+    needs = config.needs_requirement if action_mode is None else unit.needs_requirement
+    if needs and d_req is None:
+        what = f"strategy={config.strategy!r}"
+        if not unit.needs_requirement:
+            what = f"regime={config.regime!r}"
+        raise ValueError(
+            f"{what} needs a requirement: pass d_req=... (neither the map nor the config has one)"
+        )
     unit.check(graph, config, d_req)
     events = build_events(config.failure_schedule, config.failure_rate, config.repair_time,
                           config.join_schedule)  # fmt: skip
@@ -246,13 +259,6 @@ class Simulation:
         check_capacity: int = 0,
     ) -> None:
         d_req = resolve_requirement(config.d_req, grid_map)
-        if config.needs_requirement and d_req is None:
-            what = f"regime={config.regime!r}"
-            if unit_named(config.strategy).needs_requirement:
-                what = f"strategy={config.strategy!r}"
-            raise ValueError(
-                f"{what} needs a requirement: pass d_req=... (map {grid_map.name!r} has none)"
-            )
         self.config = config
         self.d_req = d_req
         self.rng = np.random.default_rng(seed)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 
 import numpy as np
@@ -12,7 +13,7 @@ from ccpp_env.config import STRATEGIES, ModelConfig
 from ccpp_env.controllers import registry
 from ccpp_env.core.dirt import VACUUMED
 from ccpp_env.planning.codes import Gain
-from ccpp_env.simulation import Simulation, build_static
+from ccpp_env.simulation import Simulation, build_graph, build_static
 
 #: tours on three robots: too few to crew its slots, which these tests do not need
 pytestmark = pytest.mark.filterwarnings("ignore:strategy='tours' needs about:UserWarning")
@@ -81,3 +82,29 @@ def test_the_env_plays_the_controller_of_its_action_mode():
         unit = registry.unit_of(env.static.sim)
         assert unit is registry.unit_for_mode(mode)
         assert unit.mode_code == env.static.sim.params.controller
+
+
+@pytest.mark.parametrize(
+    ("strategy", "regime", "action_mode", "refused"),
+    [
+        ("tours", "usual", None, "strategy='tours'"),  # the controller plans from D_req
+        ("r", "both", None, "regime='both'"),  # the regime saves energy against it
+        ("r", "usual", None, None),
+        ("r", "both", "move", None),  # the env's controller plays: the regime does not apply
+        ("r", "both", "strategy", None),
+    ],
+)
+def test_a_run_without_a_requirement_is_refused_once_for_every_caller(
+    strategy, regime, action_mode, refused
+):
+    # build_static is the one check: run_trial, the env and a warm fleet all build through it
+    grid = dataclasses.replace(ccpp_env.get_map("d"), d_req=None)
+    config = ModelConfig(strategy=strategy, regime=regime, n_agents=3)
+    graph = build_graph(grid.floor, grid.p_grid, grid.base, grid.bases, robots=3)
+    if refused is None:
+        build_static(graph, config, None, action_mode=action_mode)
+        return
+    with pytest.raises(ValueError, match=f"{refused} needs a requirement: pass d_req="):
+        build_static(graph, config, None, action_mode=action_mode)
+    with pytest.raises(ValueError, match=f"{refused} needs a requirement: pass d_req="):
+        Simulation(grid, config, seed=0, capacity=1)

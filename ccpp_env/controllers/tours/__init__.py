@@ -44,8 +44,6 @@ def check(graph: Graph, config: ModelConfig, d_req: float | None) -> None:
             "strategy='tours' is not valid with known_p=False: it plans its walks from "
             "the map's P_v before the run"
         )
-    if d_req is None:
-        raise ValueError("strategy='tours' needs a requirement: pass d_req=...")
 
 
 def build(graph: Graph, config: ModelConfig, d_req: float | None) -> Routes:
