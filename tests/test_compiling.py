@@ -139,8 +139,11 @@ def module_name(path: str) -> str:
     return "ccpp_env." + path.removesuffix(".py").replace("/", ".").removesuffix(".__init__")
 
 
-def _compiled_functions() -> dict[str, tuple[ast.FunctionDef, str, bool]]:
-    """Every compiled function of the package: (its syntax, its file, whether it counts)."""
+def _compiled_functions() -> dict[tuple[str, str], tuple[ast.FunctionDef, bool]]:
+    """Every compiled function of the package, by (file, name): its syntax, whether it counts.
+
+    By file too: two modules may each have a function of the same name (``expected_dirt``).
+    """
     found = {}
     for path in jit.kernel_sources():
         for node in ast.parse(path.read_text()).body:
@@ -150,7 +153,7 @@ def _compiled_functions() -> dict[str, tuple[ast.FunctionDef, str, bool]]:
             decorator = next((n for n in names if n.endswith(("kernel", "entry"))), None)
             if decorator is not None:
                 counted = decorator.startswith("allocating_")
-                found[node.name] = (node, path.relative_to(jit._ROOT).as_posix(), counted)
+                found[path.relative_to(jit._ROOT).as_posix(), node.name] = (node, counted)
     return found
 
 
@@ -164,10 +167,12 @@ def test_arrays_pass_back_only_between_functions_that_count_references():
     # frees an array an uncounted call returned without counting it: so a function that
     # returns an array, and every compiled caller of it, counts (``jit.UNCOUNTED``).
     functions = _compiled_functions()
-    assert {"advance", "plan_fleet", "target_repulsive", "observe"} <= set(functions)
-    returning = {name for name, (node, _, _) in functions.items() if _returns_arrays(node)}
+    names = [name for _, name in functions]
+    assert {"advance", "plan_fleet", "target_repulsive", "observe"} <= set(names)
+    assert names.count("expected_dirt") == 2  # strategies.py and release.py: both checked
+    returning = {name for (_, name), (node, _) in functions.items() if _returns_arrays(node)}
     assert returning == {"_bfs_table", "_open_sums", "closed_walk"}
-    for name, (node, path, counted) in functions.items():
+    for (path, name), (node, counted) in functions.items():
         called = {c.func.id for c in ast.walk(node) if isinstance(c, ast.Call)
                   and isinstance(c.func, ast.Name)}  # fmt: skip
         for callee in sorted(called & returning):
@@ -177,9 +182,7 @@ def test_arrays_pass_back_only_between_functions_that_count_references():
 
 
 def test_the_decorators_count_references_as_they_say():
-    functions = _compiled_functions()
-    compiled = {name: getattr(__import__(module_name(path), fromlist=[name]), name)
-                for name, (_, path, _) in functions.items()}  # fmt: skip
-    for name, (_, _, counted) in functions.items():
-        assert compiled[name].targetoptions.get("_nrt", True) is counted, name
+    for (path, name), (_, counted) in _compiled_functions().items():
+        compiled = getattr(__import__(module_name(path), fromlist=[name]), name)
+        assert compiled.targetoptions.get("_nrt", True) is counted, f"{path}: {name}"
     assert REGISTRY_INLINED.get("_nrt") is False  # the controllers' plans count nothing
