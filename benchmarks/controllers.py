@@ -23,7 +23,7 @@ from typing import Any
 from ccpp_env.bounds import scored_bound
 from ccpp_env.cli.args import parse_args
 from ccpp_env.cli.options import parse_seeds
-from ccpp_env.maps import MAP_NAMES, get_map
+from ccpp_env.maps import MAP_NAMES, MapSpec, get_map
 from ccpp_env.sweep import ResultStore, TrialSpec, run_sweep
 from ccpp_env.sweep.report import options_text, summarize
 
@@ -87,7 +87,8 @@ def main() -> None:
             mode = options.get("return_mode", "charge") if regime == "return" else None
             labels[map_name, strategy, regime, mode or "", options_key] = label
             for seed in parse_seeds(args.seeds):
-                specs.append(TrialSpec(map_name, strategy, regime, seed, ticks=args.ticks,
+                specs.append(TrialSpec(MapSpec(map_name), strategy, regime, seed,
+                                       ticks=args.ticks,
                                        options=tuple(sorted(options.items()))))  # fmt: skip
     summary = run_sweep(specs, args.db, workers=args.workers, progress=True)
     print(f"{summary.ran} trials run, {summary.already_stored} already stored")

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from ccpp_env.ccpp_v0 import env, parallel_env, raw_env
     from ccpp_env.config import PAPER_STRATEGIES, REGIMES, STRATEGIES, ModelConfig
     from ccpp_env.envs.config import EnvConfig
-    from ccpp_env.maps import MAP_NAMES, GridMap, get_map, parse_map
+    from ccpp_env.maps import MAP_NAMES, GridMap, MapSpec, get_map, parse_map
     from ccpp_env.trial import TrialResult, run_trial
 
 __version__ = "0.1.0"
@@ -39,6 +39,7 @@ _SOURCES = {
     "EnvConfig": "ccpp_env.envs.config",
     "GridMap": "ccpp_env.maps",
     "MAP_NAMES": "ccpp_env.maps",
+    "MapSpec": "ccpp_env.maps",
     "ModelConfig": "ccpp_env.config",
     "PAPER_STRATEGIES": "ccpp_env.config",
     "REGIMES": "ccpp_env.config",
@@ -63,6 +64,7 @@ __all__ = [
     "EnergyBound",
     "EnvConfig",
     "GridMap",
+    "MapSpec",
     "ModelConfig",
     "TrialResult",
     "__version__",

@@ -38,7 +38,7 @@ import numpy.typing as npt
 from ccpp_env.checks import check_bool, check_choice, check_int, check_number
 from ccpp_env.config import ModelConfig
 from ccpp_env.maps.grid_map import GridMap
-from ccpp_env.maps.resolve import resolve_map, resolve_requirement
+from ccpp_env.maps.spec import MapSpec, resolve_map, resolve_requirement
 
 #: The bounds ``energy_lower_bound`` derives, loosest first.
 BOUND_KINDS = ("visit_rate", "base_trips")
@@ -106,7 +106,7 @@ class EnergyBound:
 
 
 def energy_lower_bound(
-    map_name: str | GridMap = "b",
+    map_name: str | GridMap | MapSpec = "b",
     d_req: float | None = None,
     n_agents: int = 20,
     *,
@@ -118,7 +118,8 @@ def energy_lower_bound(
     """The least long-run energy per tick with which ``n_agents`` keep a map within D_req.
 
     Args:
-        map_name: a paper map's name (built with ``map_options``) or a ``GridMap``.
+        map_name: a paper map's name (built with ``map_options``), a ``GridMap`` or a
+            ``MapSpec``.
         d_req: D_req; by default the map's (a property of the floor: other fleet sizes
             keep it).
         n_agents: n, the fleet size (C_ref and, with ``standing``, the standing agents).
@@ -189,7 +190,7 @@ def cheapest_energy(config: ModelConfig, moves: float) -> float:
 
 
 def protocol_bound(
-    map_name: str | GridMap, d_req: float | None = None, n_agents: int = 20
+    map_name: str | GridMap | MapSpec, d_req: float | None = None, n_agents: int = 20
 ) -> EnergyBound:
     """The scoring protocol's yardstick: the bound every controller of the env obeys.
 
@@ -201,8 +202,8 @@ def protocol_bound(
 
 
 @functools.cache
-def scored_bound(map_name: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
-    """``protocol_bound`` of a paper map scored under ``d_req`` (cached; None without one)."""
+def scored_bound(map_name: str | MapSpec, d_req: float | None, n_agents: int) -> EnergyBound | None:
+    """``protocol_bound`` of a map scored under ``d_req`` (cached; None without one)."""
     return protocol_bound(map_name, d_req, n_agents) if d_req else None
 
 

@@ -29,8 +29,8 @@ import numpy as np
 
 from ccpp_env.checks import check_int
 from ccpp_env.config import ModelConfig
-from ccpp_env.envs.config import ENV_FIELDS, MAP_ARGUMENTS, MODEL_FIELDS, EnvConfig
-from ccpp_env.maps import MAP_NAMES, GridMap, resolve_map
+from ccpp_env.envs.config import ENV_FIELDS, MODEL_FIELDS, EnvConfig
+from ccpp_env.maps import MAP_ARGUMENTS, MAP_NAMES, GridMap, MapSpec
 from ccpp_env.trial import TrialResult, run_trial
 
 #: A task's id: its name, ``-v`` and its version (Gymnasium's spelling).
@@ -54,8 +54,9 @@ def _frozen(name: str, value: Mapping[str, Any] | None) -> Mapping[str, Any]:
 class Task:
     """One named, versioned configuration: map, fleet, model options and env options.
 
-    Give ``map_name`` (a paper map, with ``map_options``) or ``map_str`` (an ASCII map or a
-    map data file, with ``legend``), not both. ``model_options`` are ``ModelConfig`` fields
+    ``map`` is a :class:`~ccpp_env.maps.MapSpec` (a paper map with layout options, or an
+    ASCII map or map data file with its legend) or a paper map's name. ``model_options`` are
+    ``ModelConfig`` fields
     (they reach ``run_trial`` and the env), ``env_options`` are ``EnvConfig`` fields (the env
     only). Every value is validated on construction: a bad one raises the error of the
     config that owns it, naming the field.
@@ -67,14 +68,8 @@ class Task:
     """The version: ``tiny-v0`` is version 0 of ``tiny``."""
     description: str
     """One line: what the task is for."""
-    map_name: str | None = None
-    """A paper map, ``a``..``d``."""
-    map_str: str | None = None
-    """An ASCII map (``ccpp_env.maps``), with a header or without."""
-    map_options: Mapping[str, Any] = field(default_factory=dict)
-    """Layout options of the paper map (``get_map``)."""
-    legend: Mapping[str, float] = field(default_factory=dict)
-    """Extra dirt symbols of ``map_str``."""
+    map: MapSpec
+    """The map: a ``MapSpec``, or the name of a paper map (``a``..``d``)."""
     n_agents: int = 20
     """Robots."""
     d_req: float | None = None
@@ -85,7 +80,7 @@ class Task:
     """``EnvConfig`` fields (``max_cycles``, ``reward``, ...)."""
 
     def __post_init__(self) -> None:
-        for name in ("map_options", "legend", "model_options", "env_options"):
+        for name in ("model_options", "env_options"):
             object.__setattr__(self, name, _frozen(name, getattr(self, name)))
         if not isinstance(self.name, str) or TASK_ID.match(f"{self.name}-v0") is None:
             raise ValueError(
@@ -97,13 +92,14 @@ class Task:
         check_int("version", self.version, 0)
         if not isinstance(self.description, str) or not self.description.strip():
             raise ValueError(f"description={self.description!r} is not valid; give one line")
-        if (self.map_name is None) == (self.map_str is None):
-            raise ValueError("a task needs map_name (a paper map) or map_str, exactly one")
-        if self.map_name is not None and self.map_name not in MAP_NAMES:
+        if isinstance(self.map, str) and self.map not in MAP_NAMES:
             raise ValueError(
-                f"map_name={self.map_name!r} is not valid; choose one of {', '.join(MAP_NAMES)} "
-                "(another map: map_str)"
+                f"map={self.map!r} is not valid; choose one of {', '.join(MAP_NAMES)} "
+                "(another map: a MapSpec)"
             )
+        if not isinstance(self.map, MapSpec | str):
+            raise TypeError(f"map={self.map!r} is not valid; give a MapSpec or a paper map's name")
+        object.__setattr__(self, "map", MapSpec.of(self.map))
         wrong = sorted(set(self.model_options) & set(NOT_MODEL_OPTIONS))
         if wrong:
             raise ValueError(
@@ -121,7 +117,7 @@ class Task:
             )
         ModelConfig.from_options(**self.model_arguments())
         EnvConfig(**self.env_options)
-        packaged = self.map_name is not None and not self.map_options  # no need to load it
+        packaged = self.map.text is None and not self.map.options  # no need to load it
         if self.d_req is None and not packaged and self.grid_map().d_req is None:
             raise ValueError(f"map {self.grid_map().name!r} has no D_req; give the task a d_req")
 
@@ -135,21 +131,16 @@ class Task:
 
     @property
     def map_label(self) -> str:
-        """The map's name: the paper map's letter, or the name in ``map_str``'s header."""
-        return self.map_name if self.map_name is not None else self.grid_map().name
+        """The map's name: the paper map's letter, or the label of the map's text."""
+        return self.map.label
 
     def grid_map(self) -> GridMap:
         """The task's map."""
-        return resolve_map(self.map_name, self.map_str, self.map_options or None,
-                           self.legend or None)  # fmt: skip
+        return self.map.grid_map()
 
     def map_arguments(self) -> dict[str, Any]:
         """The map's keyword arguments of ``run_trial`` and ``parallel_env``."""
-        arguments = {
-            "map_name": self.map_name, "map_str": self.map_str,
-            "map_options": dict(self.map_options), "legend": dict(self.legend),
-        }  # fmt: skip
-        return {key: value for key, value in arguments.items() if value}
+        return self.map.arguments()
 
     def model_arguments(self) -> dict[str, Any]:
         """``n_agents``, ``d_req`` (if the task sets it) and the model options."""
@@ -313,16 +304,18 @@ def run_task(
 
 
 #: The small task's map, ``maps/data/tiny.txt`` (``get_map`` loads the paper's maps only, so
-#: the task reads it as ``map_str``): a 9 x 15 room with walls inside, two hot corners (x,
-#: P = 0.02) and warm patches (y, P = 0.004); D_req by the calibration rule of docs/model.md
-#: (AMTDS/ESC usual gives D of about 0.8 D_req: 7.42 over seeds 3-7, after a burn-in).
+#: the task reads it as a map's text, ``TINY``): a 9 x 15 room with walls inside, two hot
+#: corners (x, P = 0.02) and warm patches (y, P = 0.004); D_req by the calibration rule of
+#: docs/model.md (AMTDS/ESC usual gives D of about 0.8 D_req: 7.42 over seeds 3-7, after a
+#: burn-in).
 TINY_MAP = (resources.files("ccpp_env.maps") / "data" / "tiny.txt").read_text(encoding="utf-8")
+TINY = MapSpec(text=TINY_MAP)
 
 _PAPER = {"a": "uniform dirt on 43% of the nodes", "b": "dirt near the walls",
           "c": "wall dirt and four blocks", "d": "four independent blocks"}  # fmt: skip
 for _map, _what in _PAPER.items():
     register_task(Task(f"paper-{_map}", 0, f"the paper's map ({_map}): {_what}; Tables 1-2",
-                       map_name=_map))  # fmt: skip
+                       MapSpec(_map)))  # fmt: skip
 del _map, _what
 # The paper's options scaled to the room: a charge holds 100 moves (b_max 300), so the Return
 # check comes every 20 moving ticks; the estimate samples 20 of the 79 nodes (n_range);
@@ -330,7 +323,7 @@ del _map, _what
 # minute (docs/tasks.md).
 _TINY_OPTIONS = {"b_max": 300.0, "n_range": 20, "t_check": 20}
 register_task(Task("tiny", 0, "a 9 x 15 walled room of 79 nodes, two hot corners: for tests, "
-                   "tutorials and a learner in a minute", map_str=TINY_MAP, n_agents=4,
+                   "tutorials and a learner in a minute", TINY, n_agents=4,
                    model_options=_TINY_OPTIONS, env_options={"max_cycles": 1000}))  # fmt: skip
 
 # The scenarios beyond the paper (docs/scenarios.md), on map (d), where they differ most.
@@ -350,18 +343,19 @@ _SCENARIOS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
                   {"known_p": False}),
 }  # fmt: skip
 for _name, (_what, _layout, _options) in _SCENARIOS.items():
-    register_task(Task(f"paper-d-{_name}", 0, f"map (d): {_what}", map_name="d",
-                       map_options=_layout, model_options=_options))  # fmt: skip
-del _name, _what, _layout, _options
+    _map_d = MapSpec("d", options=tuple(_layout.items()))
+    register_task(Task(f"paper-d-{_name}", 0, f"map (d): {_what}", _map_d,
+                       model_options=_options))  # fmt: skip
+del _name, _what, _layout, _options, _map_d
 # The small room with a fleet that shrinks and grows within every episode: robot 0 fails for
 # good at tick 100, robot 1 is down from 150 to 350, robot 4 joins at 300.
 register_task(Task("tiny-fleet", 0, "the tiny room; a robot fails, one is repaired, one joins: "
-                   "an agents list that shrinks and grows", map_str=TINY_MAP, n_agents=5,
+                   "an agents list that shrinks and grows", TINY, n_agents=5,
                    model_options={**_TINY_OPTIONS, "failure_schedule": ((0, 100), (1, 150, 200)),
                                   "join_schedule": ((4, 300),)},
                    env_options={"max_cycles": 1000}))  # fmt: skip
 register_task(Task("tiny-unknown-p", 0, "the tiny room; the robots estimate P_v from the dirt "
-                   "they vacuum", map_str=TINY_MAP, n_agents=4,
+                   "they vacuum", TINY, n_agents=4,
                    model_options={**_TINY_OPTIONS, "known_p": False},
                    env_options={"max_cycles": 1000}))  # fmt: skip
 

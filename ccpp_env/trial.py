@@ -13,7 +13,7 @@ import numpy as np
 from ccpp_env.checks import MAX_INTEGER, check_bool, check_int
 from ccpp_env.config import STRATEGIES, ModelConfig
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
-from ccpp_env.maps import GridMap, resolve_map
+from ccpp_env.maps import GridMap, MapSpec, resolve_map
 from ccpp_env.planning.codes import Stat
 from ccpp_env.simulation import Simulation
 
@@ -181,7 +181,7 @@ MAX_WINDOWS = 50_000_000
 
 
 def run_trial(
-    map_name: str | GridMap | None = None,
+    map_name: str | GridMap | MapSpec | None = None,
     strategy: str = "amtds-esc",
     regime: str = "usual",
     ticks: int = 500_000,
@@ -199,8 +199,9 @@ def run_trial(
     """Run the paper's scripted agents for ``ticks`` ticks and measure D and C.
 
     Args:
-        map_name: paper map ``a``, ``b``, ``c`` or ``d``, or a ``GridMap`` (e.g. from
-            ``parse_map``); None (default) is map ``b``, or ``map_str`` when that is given.
+        map_name: paper map ``a``, ``b``, ``c`` or ``d``, a ``GridMap`` (e.g. from
+            ``parse_map``) or a ``MapSpec`` (e.g. a task's ``map``); None (default) is map
+            ``b``, or ``map_str`` when that is given.
         strategy: ``r``, ``pgs``, ``rs``, ``bnps``, ``amtds`` or ``amtds-esc``.
         regime: ``usual``, ``return``, ``wait`` or ``both``.
         ticks: ticks to simulate (> 0).

@@ -363,7 +363,8 @@ def test_pettingzoo_seed_test(mode):
 
 
 def test_every_env_argument_is_documented_in_the_class_docstring():
-    from ccpp_env.envs.config import ENV_FIELDS, MAP_ARGUMENTS
+    from ccpp_env.envs.config import ENV_FIELDS
+    from ccpp_env.maps import MAP_ARGUMENTS
 
     table = ccpp_env.envs.CCPPEnv.__doc__.split("## Arguments")[1].split("## Version")[0]
     for name in (*MAP_ARGUMENTS, *ENV_FIELDS, "n_agents", "env_config"):

@@ -364,3 +364,60 @@ def test_the_requirement_is_the_given_one_else_the_maps():
     assert resolve_requirement(None, custom) is None
     assert ccpp_env.parallel_env(map_name="d", d_req=2.5).d_req == 2.5
     assert ccpp_env.parallel_env(map_str="#####\n#.B.#\n#####").d_req is None
+
+
+ROOM = "name: room\nd_req: 2.0\n---\n#####\n#kB.#\n#####"
+
+
+def test_a_map_spec_is_the_one_description_of_a_map_and_plays_what_it_says():
+    from ccpp_env.maps import MAP_ARGUMENTS, MapSpec, map_spec, resolve_map
+
+    assert MapSpec() == MapSpec("b") == MapSpec.of("b") == map_spec()
+    assert MapSpec().grid_map() is ccpp_env.get_map("b")  # the packaged map, not a copy
+    room = MapSpec(text=ROOM, legend={"k": 0.25})
+    assert room == MapSpec("room", ROOM, legend=(("k", 0.25),))  # the label is the header's
+    assert room.label == "room" and room.grid_map().p_grid[1, 1] == 0.25
+    layout = MapSpec("a", options={"share": 0.3, "half_size": 10})
+    assert layout.options == (("half_size", 10), ("share", 0.3))  # sorted pairs, hashable
+    assert len({layout, MapSpec("a", options=(("share", 0.3), ("half_size", 10)))}) == 1
+    for spec in (MapSpec("d"), room, layout):
+        assert MapSpec.from_dict(spec.as_dict()) == spec
+        assert set(spec.arguments()) <= set(MAP_ARGUMENTS)
+        assert map_spec(**spec.arguments()) == spec and map_spec(spec) is spec
+        assert resolve_map(**spec.arguments()) == spec.grid_map() == resolve_map(spec)
+    assert MapSpec("d").as_dict() == {"map_name": "d"}  # the keys of older stores
+    assert room.as_dict() == {"map_name": "room", "map_str": ROOM, "legend": {"k": 0.25}}
+    assert room.arguments() == {"map_str": ROOM, "legend": {"k": 0.25}}
+    trial = ccpp_env.run_trial(room, "pgs", ticks=60, n_agents=1, b_max=30.0)
+    assert trial == ccpp_env.run_trial(map_str=ROOM, legend={"k": 0.25}, strategy="pgs",
+                                       ticks=60, n_agents=1, b_max=30.0)  # fmt: skip
+    assert ccpp_env.parallel_env(map_name=room).grid_map == room.grid_map()
+
+
+@pytest.mark.parametrize(
+    ("make", "error", "match"),
+    [
+        (lambda s: s.MapSpec("z"), ValueError, "map_name='z' is not valid"),
+        (lambda s: s.MapSpec("b", legend={"k": 0.1}), ValueError, "legend applies to map_str"),
+        (lambda s: s.MapSpec(text=ROOM, options={"share": 0.5}), ValueError, "paper maps"),
+        (lambda s: s.MapSpec(text=b"B.."), TypeError, "map_str=b'B..' is not valid"),
+        (lambda s: s.MapSpec("", ROOM), ValueError, "map_name='' is not valid"),
+        (lambda s: s.MapSpec("a", options={"share": 2.0}), ValueError, "share"),
+        (lambda s: s.MapSpec("a", options={"colour": 1}), TypeError, "colour"),
+        (lambda s: s.MapSpec("a", options="share=0.5"), TypeError, "map_options='share=0.5'"),
+        (lambda s: s.MapSpec(text="B.q"), ValueError, "column 3"),
+        (lambda s: s.map_spec("d", "B.."), ValueError, "map_name='d' and map_str were both"),
+        (
+            lambda s: s.map_spec(s.MapSpec("d"), map_options={"share": 0.5}),
+            ValueError,
+            "a MapSpec holds its own",
+        ),
+        (lambda s: s.map_spec(legend=[("k", 0.1)]), TypeError, r"legend=\[\('k', 0.1\)\]"),
+        (lambda s: s.resolve_map(ccpp_env.get_map("b"), legend={}), ValueError, "GridMap"),
+    ],
+)
+def test_a_bad_map_spec_is_refused_on_construction_naming_the_argument(make, error, match):
+    from ccpp_env.maps import spec
+
+    with pytest.raises(error, match=match):
+        make(spec)

@@ -19,7 +19,7 @@ from ccpp_env.bounds import protocol_bound
 from ccpp_env.cli import main
 from ccpp_env.cli.tasks import add_tasks
 from ccpp_env.envs import EnvConfig
-from ccpp_env.maps import parse_map
+from ccpp_env.maps import MapSpec, parse_map
 from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid
 from ccpp_env.sweep.report import summarize
 from ccpp_env.sweep.runner import run_spec
@@ -147,18 +147,18 @@ def test_get_task_errors_name_task_and_what_exists():
 @pytest.mark.parametrize(
     ("fields", "error", "match"),
     [
-        (dict(map_name="b", map_str=TINY_MAP), ValueError, "exactly one"),
-        ({}, ValueError, "exactly one"),
-        (dict(map_name="z"), ValueError, "map_name='z'"),
-        (dict(name="x-v1", map_name="b"), ValueError, "give the version as version="),
-        (dict(name="9x", map_name="b"), ValueError, "name='9x'"),
-        (dict(version=-1, map_name="b"), ValueError, "version=-1"),
-        (dict(map_name="b", model_options={"regime": "both"}), ValueError, "regime"),
-        (dict(map_name="b", model_options={"bogus": 1}), TypeError, "bogus"),
-        (dict(map_name="b", model_options={"epsilon": 2}), ValueError, "epsilon=2"),
-        (dict(map_name="b", env_options={"reward": "gold"}), ValueError, "reward='gold'"),
-        (dict(map_name="b", env_options={"colour": 1}), TypeError, "colour"),
-        (dict(map_str="####\n#B.#\n####"), ValueError, "no D_req"),
+        ({}, TypeError, "map"),
+        (dict(map=None), TypeError, "map=None is not valid; give a MapSpec"),
+        (dict(map="z"), ValueError, "map='z' is not valid; choose one of a, b, c, d"),
+        (dict(name="x-v1", map="b"), ValueError, "give the version as version="),
+        (dict(name="9x", map="b"), ValueError, "name='9x'"),
+        (dict(version=-1, map="b"), ValueError, "version=-1"),
+        (dict(map="b", model_options={"regime": "both"}), ValueError, "regime"),
+        (dict(map="b", model_options={"bogus": 1}), TypeError, "bogus"),
+        (dict(map="b", model_options={"epsilon": 2}), ValueError, "epsilon=2"),
+        (dict(map="b", env_options={"reward": "gold"}), ValueError, "reward='gold'"),
+        (dict(map="b", env_options={"colour": 1}), TypeError, "colour"),
+        (dict(map=MapSpec(text="####\n#B.#\n####")), ValueError, "no D_req"),
     ],
 )
 def test_a_bad_task_is_refused_naming_the_field(fields, error, match):
@@ -177,8 +177,8 @@ def test_a_task_is_frozen_hashable_and_its_options_read_only():
 
 
 def test_register_task_adds_an_env_and_refuses_a_second_definition(registry):
-    task = register_task(Task("walled", 0, "a test", map_str="####\n#Bx#\n####",
-                              legend={"x": 0.1}, n_agents=2, d_req=1.0))  # fmt: skip
+    walled = MapSpec(text="####\n#Bx#\n####", legend=(("x", 0.1),))
+    task = register_task(Task("walled", 0, "a test", walled, n_agents=2, d_req=1.0))
     assert "walled-v0" in task_names() and get_task("walled-v0") is task
     env = ccpp_env.parallel_env(task="walled-v0", max_cycles=5)
     assert env.d_req == 1.0 and env.possible_agents == ["robot_0", "robot_1"]
@@ -256,9 +256,11 @@ def test_task_trials_key_on_their_whole_configuration():
     text = json.dumps(old, sort_keys=True, separators=(",", ":"))
     assert paper[0].key == hashlib.sha256(text.encode()).hexdigest()[:32]
     (tiny,) = expand_tasks("tiny-v0", "pgs", "usual", [0], ticks=500)
-    assert tiny.map_str == TINY_MAP and dict(tiny.options) == {
+    assert tiny.map == MapSpec("tiny", TINY_MAP) and dict(tiny.options) == {
         "b_max": 300.0, "n_range": 20, "t_check": 20}  # fmt: skip
-    other_map = dataclasses.replace(tiny, map_str=TINY_MAP.replace("d_req: 9.3", "d_req: 9.4"))
+    other_map = dataclasses.replace(
+        tiny, map=MapSpec(text=TINY_MAP.replace("d_req: 9.3", "d_req: 9.4"))
+    )
     assert len({tiny.key, other_map.key, dataclasses.replace(tiny, n_agents=3).key}) == 3
     (more,) = expand_tasks("tiny-v0", "pgs", "usual", [0], [6], 500, options={"b_max": [90.0]})
     assert (more.n_agents, dict(more.options)["b_max"]) == (6, 90.0)  # the grid wins
@@ -313,9 +315,8 @@ def test_report_reads_a_sweep_of_a_task_with_its_own_map(tmp_path):
 
 def test_report_bounds_the_map_each_trial_played_and_keeps_two_maps_of_one_name_apart(tmp_path):
     # was the bound of the packaged map a for both, and one row of the two trials
-    specs = [TrialSpec("a", "pgs", "usual", 0, n_agents=4, ticks=500,
-                       map_options=(("half_size", 10), ("share", share)))
-             for share in (0.3, 0.6)]  # fmt: skip
+    specs = [TrialSpec(MapSpec("a", options=(("half_size", 10), ("share", share))), "pgs",
+                       "usual", 0, n_agents=4, ticks=500) for share in (0.3, 0.6)]  # fmt: skip
     with ResultStore(tmp_path / "variants.sqlite") as store:
         for spec in specs:
             store.add(spec, run_spec(spec))

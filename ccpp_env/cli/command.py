@@ -15,7 +15,6 @@ as ``ccpp: error: <message>`` on stderr with exit code 2, as argparse's own erro
 from __future__ import annotations
 
 import argparse
-import ast
 import dataclasses
 import json
 import os
@@ -28,9 +27,8 @@ from ccpp_env.cli.compile import add_compile
 from ccpp_env.cli.diagnose import add_diagnose
 from ccpp_env.cli.options import (
     add_model_options,
-    map_file_text,
+    map_of,
     model_options,
-    split_assignment,
     window_of,
 )
 from ccpp_env.cli.record import add_record
@@ -80,25 +78,15 @@ def add_run(commands: argparse._SubParsersAction) -> None:
 
 def run_command(args: argparse.Namespace) -> int:
     """Run the trial of ``ccpp run`` and print its results."""
-    map_str = map_file_text(args)
-    map_options = {}
-    for item in args.map_option:
-        name, text = split_assignment(item, "--map-option")
-        try:
-            map_options[name] = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            map_options[name] = text
     options = model_options(args)
     warmup = args.warmup
     if warmup is None:  # the default burn-in, of the window the user set
         warmup = default_warmup(args.ticks, window_of(options))
     result = run_trial(
-        args.map,
+        map_of(args),
         ticks=args.ticks,
         seed=args.seed,
         warmup=warmup,
-        map_str=map_str,
-        map_options=map_options,
         progress=not args.no_progress and args.ticks >= 100_000,
         **options,
     )

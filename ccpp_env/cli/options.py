@@ -8,6 +8,7 @@ cannot detect.
 from __future__ import annotations
 
 import argparse
+import ast
 import dataclasses
 import functools
 import types
@@ -16,6 +17,7 @@ from typing import Any
 
 from ccpp_env.cli.args import FALSE_WORDS, TRUE_WORDS, field_docs
 from ccpp_env.config import CHOICES, ModelConfig
+from ccpp_env.maps import MapSpec, map_spec
 
 #: Extra spellings of model options (``--agents`` as in ``run_trial(n_agents=...)``).
 ALIASES = {"n_agents": ("--agents",)}
@@ -125,17 +127,28 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def map_file_text(args: argparse.Namespace) -> str | None:
-    """The text of ``--map-file`` (None without one); ``--map`` beside it is refused."""
-    if args.map_file is None:
-        return None
-    if args.map is not None:
-        raise UsageError("give --map or --map-file, not both")
-    try:
-        text: str = args.map_file.read_text(encoding="utf-8")
-    except OSError as error:
-        raise UsageError(f"--map-file: cannot read {args.map_file}: {error.strerror}") from None
-    return text
+def map_of(args: argparse.Namespace) -> MapSpec:
+    """The map of ``--map`` (default ``b``), ``--map-file`` or ``--map-option NAME=VALUE``.
+
+    ``--map`` beside ``--map-file`` is refused; a ``--map-option`` value is a Python literal
+    (``0.5``, ``'corners'``) or, failing that, the text as given.
+    """
+    text = None
+    if args.map_file is not None:
+        if args.map is not None:
+            raise UsageError("give --map or --map-file, not both")
+        try:
+            text = args.map_file.read_text(encoding="utf-8")
+        except OSError as error:
+            raise UsageError(f"--map-file: cannot read {args.map_file}: {error.strerror}") from None
+    layout: dict[str, Any] = {}
+    for item in getattr(args, "map_option", ()):
+        name, value = split_assignment(item, "--map-option")
+        try:
+            layout[name] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            layout[name] = value
+    return map_spec(None if text is not None else args.map, text, layout)
 
 
 def split_assignment(item: str, what: str) -> tuple[str, str]:

@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.cli.options import UsageError, add_model_options, map_file_text, model_options
+from ccpp_env.cli.options import UsageError, add_model_options, map_of, model_options
 from ccpp_env.config import ModelConfig
 from ccpp_env.envs.parallel import CCPPEnv
 from ccpp_env.envs.recording import check_animation_path, save_animation
 from ccpp_env.envs.rendering import FrameStatus, frame_shape, rgb_frame
-from ccpp_env.maps import MAP_NAMES, GridMap, resolve_map
+from ccpp_env.maps import MAP_NAMES, GridMap
 from ccpp_env.simulation import Episode, Simulation
 
 #: Ticks recorded when neither ``--ticks`` nor ``--frames`` is given.
@@ -89,8 +89,7 @@ def _integer(option: str, value: int, minimum: int, maximum: int | None = None) 
 
 
 def _map(args: argparse.Namespace) -> GridMap:
-    text = map_file_text(args)
-    return resolve_map(args.map or "b") if text is None else resolve_map(map_str=text)
+    return map_of(args).grid_map()
 
 
 def record_command(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ from ccpp_env.checks import (
     normalize_numbers,
 )
 from ccpp_env.config import PAPER_STRATEGIES, ModelConfig
+from ccpp_env.maps.spec import MAP_ARGUMENTS
 
 ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")
@@ -27,8 +28,6 @@ REWARDS = ("paper", "dirt", "dirt_energy", "constrained")
 STARTS = ("paper", "staggered", "warm")
 #: The longest episode in ticks: the compiled core counts ticks in 64-bit integers.
 MAX_TICKS = MAX_INTEGER
-#: Keyword arguments that say which map to play (``ccpp_env.maps.resolve_map``).
-MAP_ARGUMENTS = ("map_name", "map_str", "map_options", "legend")
 
 
 @dataclass(frozen=True)

@@ -155,7 +155,7 @@ class CCPPEnv(ParallelEnv):
 
     | argument | default | meaning |
     |---|---|---|
-    | ``map_name`` | ``"b"`` | paper map a-d, or a ``GridMap`` |
+    | ``map_name`` | ``"b"`` | paper map a-d, a ``GridMap`` or a ``MapSpec`` |
     | ``map_str`` | None | an ASCII map instead (``legend`` adds dirt symbols) |
     | ``n_agents`` | 20 | robots ``robot_0`` .. ``robot_{n-1}`` |
     | ``action_mode`` | ``"move"`` | ``"move"`` or ``"strategy"`` |

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from ccpp_env.bounds import EnergyBound, protocol_bound, scored_bound
+from ccpp_env.bounds import EnergyBound, scored_bound
 from ccpp_env.config import ModelConfig
 from ccpp_env.extras import require
-from ccpp_env.maps import resolve_map
+from ccpp_env.maps import MapSpec
 from ccpp_env.sweep.store import ResultStore
 from ccpp_env.trial import default_warmup, last_fifth, mean_se, measured_windows
 
@@ -94,31 +94,16 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     return table
 
 
-#: The fields of a stored trial's config that say which map it played (``TrialSpec``).
-MAP_FIELDS = ("map_name", "map_str", "map_options", "legend")
-
-
 def _map_definition(row: dict[str, Any]) -> str:
-    """The trial's map as canonical JSON: its name, and its text, layout options and legend.
-
-    A paper map is its name (and its layout options, if any); a task's map, stored under the
-    task's label, is the text of ``map_str``.
-    """
-    spec = json.loads(row["config"])
-    return json.dumps({k: spec[k] for k in MAP_FIELDS if k in spec}, sort_keys=True)
+    """The trial's map as canonical JSON: ``MapSpec.as_dict`` of its stored fields."""
+    spec = MapSpec.from_dict(json.loads(row["config"]))
+    return json.dumps(spec.as_dict(), sort_keys=True)
 
 
 @functools.cache
 def _bound(definition: str, d_req: float | None, n_agents: int) -> EnergyBound | None:
     """``protocol_bound`` of the map of ``_map_definition`` under ``d_req`` (None without)."""
-    if not d_req:
-        return None
-    spec = json.loads(definition)
-    if "map_str" not in spec and "map_options" not in spec:
-        return scored_bound(spec["map_name"], d_req, n_agents)  # a paper map: cached by name
-    grid = resolve_map(None if "map_str" in spec else spec["map_name"], spec.get("map_str"),
-                       spec.get("map_options"), spec.get("legend"))  # fmt: skip
-    return protocol_bound(grid, d_req, n_agents)
+    return scored_bound(MapSpec.from_dict(json.loads(definition)), d_req, n_agents)
 
 
 def _options(row: dict[str, Any]) -> str:

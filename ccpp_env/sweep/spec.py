@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import itertools
 import json
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
 from ccpp_env.checks import check_choice, check_int
@@ -20,7 +19,7 @@ from ccpp_env.config import (
     ModelConfig,
 )
 from ccpp_env.controllers.registry import unit_named
-from ccpp_env.maps import MAP_NAMES, resolve_map
+from ccpp_env.maps import MAP_NAMES, MapSpec
 from ccpp_env.tasks import get_task
 
 
@@ -29,44 +28,42 @@ class TrialSpec:
     """One ``run_trial`` call of a sweep.
 
     Attributes:
-        map_name: paper map; with ``map_str``, the name of that map (a label).
+        map: the map (a ``MapSpec``; the name of a paper map is read as one).
         strategy: target decision strategy.
         regime: behaviour regime.
         seed: seed.
         n_agents: number of agents.
         ticks: ticks.
         options: other ModelConfig fields, as sorted (name, value) pairs.
-        map_str: an ASCII map instead of the paper map (a task's, ``ccpp_env.tasks``).
-        map_options: layout options of the paper map, as sorted (name, value) pairs.
-        legend: extra dirt symbols of ``map_str``, as sorted (symbol, P_v) pairs.
 
-    The key is the trial's whole configuration: the map's text or name and options, the
-    fleet, every option. The three map fields enter it only when set, so the keys of
-    paper-map trials are those of the sweeps stored before they existed.
+    The key is the trial's whole configuration: the map's label and, when set, its text,
+    layout options and legend (``MapSpec.as_dict``), the fleet, every option. A paper map
+    without options is its name only, so the keys of paper-map trials are those of the
+    sweeps stored before the other map fields existed.
     """
 
-    map_name: str
+    map: MapSpec
     strategy: str
     regime: str
     seed: int
     n_agents: int = 20
     ticks: int = 500_000
     options: tuple[tuple[str, Any], ...] = field(default=())
-    map_str: str | None = None
-    map_options: tuple[tuple[str, Any], ...] = field(default=())
-    legend: tuple[tuple[str, float], ...] = field(default=())
 
     def __post_init__(self) -> None:
+        if isinstance(self.map, str):
+            check_choice("map", self.map, MAP_NAMES)  # a text needs a MapSpec
+        object.__setattr__(self, "map", MapSpec.of(self.map))
         ModelConfig.from_options(  # validates every value, names the bad one
             strategy=self.strategy, regime=self.regime, n_agents=self.n_agents,
             **dict(self.options),
         )  # fmt: skip
-        if self.map_str is None:
-            check_choice("map_name", self.map_name, MAP_NAMES)
-        elif not isinstance(self.map_name, str) or not self.map_name:
-            raise ValueError(f"map_name={self.map_name!r} is not valid; name the map_str's map")
-        _check_map(self.map_name, self.map_str, self.map_options, self.legend)
         check_int("ticks", self.ticks)
+
+    @property
+    def map_name(self) -> str:
+        """The map's label: the paper map's letter, or the name of the map's text."""
+        return self.map.label
 
     @property
     def return_mode(self) -> str:
@@ -74,15 +71,10 @@ class TrialSpec:
         return str(dict(self.options).get("return_mode", "charge"))
 
     def as_dict(self) -> dict[str, Any]:
-        """A JSON-ready description (options as a mapping; map fields only when set)."""
-        data = asdict(self)
-        data["options"] = dict(self.options)
-        for name in ("map_str", "map_options", "legend"):
-            if getattr(self, name):
-                data[name] = dict(data[name]) if name != "map_str" else data[name]
-            else:
-                del data[name]
-        return data
+        """A JSON-ready description (the map's fields flat, options as a mapping)."""
+        data = {name: getattr(self, name) for name in ("strategy", "regime", "seed",
+                                                        "n_agents", "ticks")}  # fmt: skip
+        return {**self.map.as_dict(), **data, "options": dict(self.options)}
 
     @property
     def key(self) -> str:
@@ -92,27 +84,10 @@ class TrialSpec:
 
     def run_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of ``run_trial``."""
-        maps: dict[str, Any] = {"map_name": self.map_name}
-        if self.map_str is not None:
-            maps = {"map_str": self.map_str}
-        if self.map_options:
-            maps["map_options"] = dict(self.map_options)
-        if self.legend:
-            maps["legend"] = dict(self.legend)
         return dict(
-            **maps, strategy=self.strategy, regime=self.regime, ticks=self.ticks,
-            seed=self.seed, n_agents=self.n_agents, **dict(self.options),
+            **self.map.arguments(), strategy=self.strategy, regime=self.regime,
+            ticks=self.ticks, seed=self.seed, n_agents=self.n_agents, **dict(self.options),
         )  # fmt: skip
-
-
-@functools.lru_cache(maxsize=64)
-def _check_map(
-    map_name: str, map_str: str | None, map_options: tuple[tuple[str, Any], ...],
-    legend: tuple[tuple[str, float], ...],
-) -> None:  # fmt: skip
-    """Parse the map once per distinct map of a grid (a bad one raises its error)."""
-    resolve_map(None if map_str else map_name, map_str, dict(map_options) or None,
-                dict(legend) or None)  # fmt: skip
 
 
 def _names(
@@ -148,7 +123,7 @@ def expand_grid(
     to sweep.
     """
     return [
-        TrialSpec(map_name, strategy, regime, seed, agents, ticks, extra)
+        TrialSpec(MapSpec(map_name), strategy, regime, seed, agents, ticks, extra)
         for map_name in _names(maps, MAP_NAMES, "maps")
         for strategy, regime, agents, extra, seed in _cells(
             strategies, regimes, seeds, n_agents, return_modes, options
@@ -176,21 +151,14 @@ def expand_tasks(
     chosen = [get_task(name) for name in (tasks.split(",") if isinstance(tasks, str) else tasks)]
     specs = []
     for task in chosen:
-        kwargs = task.trial_kwargs()
+        kwargs = task.model_arguments()
         agents = [kwargs.pop("n_agents")] if n_agents is None else list(n_agents)
         kwargs.pop("n_agents", None)
-        maps = {name: kwargs.pop(name) for name in ("map_name", "map_str", "map_options",
-                                                     "legend") if name in kwargs}  # fmt: skip
         for strategy, regime, count, extra, seed in _cells(
             strategies, regimes, seeds, agents, return_modes, options
         ):
             merged = tuple(sorted({**kwargs, **dict(extra)}.items()))
-            specs.append(TrialSpec(
-                task.map_label, strategy, regime, seed, count, ticks, merged,
-                map_str=maps.get("map_str"),
-                map_options=tuple(sorted(maps.get("map_options", {}).items())),
-                legend=tuple(sorted(maps.get("legend", {}).items())),
-            ))  # fmt: skip
+            specs.append(TrialSpec(task.map, strategy, regime, seed, count, ticks, merged))
     return specs
 
 
