@@ -41,7 +41,8 @@ from ccpp_env.config import (
 )
 from ccpp_env.controllers.registry import check_regime, unit_named
 from ccpp_env.envs.config import REWARDS, STARTS
-from ccpp_env.maps import MAP_NAMES
+from ccpp_env.maps import MAP_NAMES, MapSpec
+from ccpp_env.runs import RunSpec
 from ccpp_env.tasks import get_task
 from ccpp_env.trial import last_fifth, mean_se, measured_windows
 
@@ -153,6 +154,32 @@ class EvalSpec:
         else:
             data["policy"] = self.name
         return data
+
+    def run_spec(self) -> RunSpec:
+        """The run a scripted agent's or a planner's score repeats: ``run_trial`` of the spec.
+
+        The same map, fleet, model options, seed and ticks, from the paper's start: the run
+        of a sweep (``expand_grid``, ``expand_tasks``) with the same key.
+
+        Raises:
+            ValueError: for a learned policy, or a start other than the paper's.
+        """
+        if not self.scripted or self.start != "paper":
+            raise ValueError(
+                f"policy={self.policy!r} with start={self.start!r} repeats no run_trial; a "
+                "scripted agent or a planner from start='paper' does"
+            )
+        options: dict[str, Any] = {}  # the defaults left out: the keys of a sweep's runs
+        if self.bnps_update != "every":
+            options["bnps_update"] = self.bnps_update
+        if self.regime == "return" and self.return_mode != "charge":
+            options["return_mode"] = self.return_mode
+        assert self.n_agents is not None  # set on construction
+        if self.task is not None:
+            return get_task(self.task).run_spec(self.policy, self.regime, self.ticks, self.seed,
+                                                n_agents=self.n_agents, **options)  # fmt: skip
+        return RunSpec(MapSpec(self.map), self.policy, self.regime, self.seed, self.n_agents,
+                       self.ticks, tuple(options.items()))  # fmt: skip
 
     @property
     def key(self) -> str:

@@ -24,7 +24,7 @@ from ccpp_env.bounds import scored_bound
 from ccpp_env.cli.args import parse_args
 from ccpp_env.cli.options import parse_seeds
 from ccpp_env.maps import MAP_NAMES, MapSpec, get_map
-from ccpp_env.sweep import ResultStore, TrialSpec, run_sweep
+from ccpp_env.sweep import ResultStore, RunSpec, run_sweep
 from ccpp_env.sweep.report import options_text, summarize
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -79,7 +79,7 @@ class Args:
 
 def main() -> None:
     args = parse_args(Args, description=__doc__ or "")
-    specs: list[TrialSpec] = []
+    specs: list[RunSpec] = []
     labels: dict[tuple[str, str, str, str, str], str] = {}
     for map_name in MAP_NAMES:
         for label, (strategy, regime, options) in controllers(map_name).items():
@@ -87,7 +87,7 @@ def main() -> None:
             mode = options.get("return_mode", "charge") if regime == "return" else None
             labels[map_name, strategy, regime, mode or "", options_key] = label
             for seed in parse_seeds(args.seeds):
-                specs.append(TrialSpec(MapSpec(map_name), strategy, regime, seed,
+                specs.append(RunSpec(MapSpec(map_name), strategy, regime, seed,
                                        ticks=args.ticks,
                                        options=tuple(sorted(options.items()))))  # fmt: skip
     summary = run_sweep(specs, args.db, workers=args.workers, progress=True)

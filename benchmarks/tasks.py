@@ -35,8 +35,9 @@ import numpy as np
 
 from ccpp_env.cli.args import parse_args
 from ccpp_env.cli.options import parse_seeds
+from ccpp_env.runs import RunSpec
 from ccpp_env.sweep.runner import run_spec, run_tasks
-from ccpp_env.sweep.spec import TrialSpec, expand_tasks
+from ccpp_env.sweep.spec import expand_tasks
 from ccpp_env.tasks import get_task, task_names
 from ccpp_env.trial import TrialResult, default_warmup, mean_se
 
@@ -85,7 +86,7 @@ def table(tasks: list[str], seeds: list[int], ticks: int, warmup: int, workers: 
     specs = [spec for cell in cells.values() for spec in cell]
     results: dict[str, TrialResult] = {}
 
-    def keep(spec: TrialSpec, result: TrialResult) -> None:
+    def keep(spec: RunSpec, result: TrialResult) -> None:
         results[spec.key] = result
 
     start = time.perf_counter()

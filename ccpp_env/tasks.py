@@ -31,7 +31,8 @@ from ccpp_env.checks import check_int
 from ccpp_env.config import ModelConfig
 from ccpp_env.envs.config import ENV_FIELDS, MODEL_FIELDS, EnvConfig
 from ccpp_env.maps import MAP_ARGUMENTS, MAP_NAMES, GridMap, MapSpec
-from ccpp_env.trial import TrialResult, run_trial
+from ccpp_env.runs import MEASURE_KEYWORDS, RunSpec
+from ccpp_env.trial import TrialResult
 
 #: A task's id: its name, ``-v`` and its version (Gymnasium's spelling).
 TASK_ID = re.compile(r"^(?P<name>[A-Za-z][A-Za-z0-9_.]*(?:-[A-Za-z0-9_.]+)*?)-v(?P<version>\d+)$")
@@ -147,14 +148,22 @@ class Task:
         d_req = {} if self.d_req is None else {"d_req": self.d_req}
         return {"n_agents": self.n_agents, **d_req, **self.model_options}
 
-    def trial_kwargs(self, **overrides: Any) -> dict[str, Any]:
-        """Keyword arguments of ``run_trial`` (no env options); ``overrides`` win.
+    def run_spec(
+        self, strategy: str = "amtds-esc", regime: str = "usual", ticks: int = 500_000,
+        seed: int = 0, **overrides: Any,
+    ) -> RunSpec:  # fmt: skip
+        """The run of ``strategy`` and ``regime`` on the task (no env options).
+
+        ``overrides`` are ``n_agents`` and model options; they win over the task's.
 
         Raises:
             ValueError: for a map argument among ``overrides`` (the task sets the map).
         """
         self._check_overrides(overrides)
-        return {**self.map_arguments(), **self.model_arguments(), **overrides}
+        options = {**self.model_arguments(), **overrides}
+        n_agents = options.pop("n_agents")
+        return RunSpec(self.map, strategy, regime, seed, n_agents, ticks,
+                       tuple(options.items()))  # fmt: skip
 
     def env_kwargs(self, **overrides: Any) -> dict[str, Any]:
         """Keyword arguments of ``parallel_env``; ``overrides`` win.
@@ -296,11 +305,12 @@ def run_task(
 ) -> TrialResult:  # fmt: skip
     """``run_trial`` on the task: its map, fleet and model options, ``overrides`` winning.
 
-    ``overrides`` are ``run_trial``'s keywords (``warmup=``, a model option); the task's env
-    options do not apply to a trial.
+    ``overrides`` are ``run_trial``'s keywords: what is measured (``warmup=``,
+    ``MEASURE_KEYWORDS``), ``n_agents`` or a model option; the task's env options do not
+    apply to a trial.
     """
-    kwargs = get_task(name).trial_kwargs(**overrides)
-    return run_trial(strategy=strategy, regime=regime, ticks=ticks, seed=seed, **kwargs)
+    measure = {k: overrides.pop(k) for k in MEASURE_KEYWORDS if k in overrides}
+    return get_task(name).run_spec(strategy, regime, ticks, seed, **overrides).run(**measure)
 
 
 #: The small task's map, ``maps/data/tiny.txt`` (``get_map`` loads the paper's maps only, so

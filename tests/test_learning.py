@@ -16,6 +16,7 @@ from baselines.evaluation import EvalSpec, evaluate, evaluate_all, summarise
 from baselines.learning import Recipe, default_recipe, load_policy, train
 from baselines.scores import ScoreStore
 from ccpp_env.cli import main as ccpp
+from ccpp_env.sweep import expand_grid
 
 #: These tests start processes that load the compiled core.
 pytestmark = pytest.mark.usefixtures("compiled_core")
@@ -170,8 +171,14 @@ def test_an_interrupted_run_saves_a_checkpoint_and_resumes_from_it(tmp_path, mon
 
 
 def test_scripted_scores_are_the_paper_experiment_on_the_same_seed():
-    score = evaluate(EvalSpec("amtds-esc", map="d", regime="return", seed=4, ticks=2000))
+    spec = EvalSpec("amtds-esc", map="d", regime="return", seed=4, ticks=2000)
+    score = evaluate(spec)
     trial = ccpp_env.run_trial("d", "amtds-esc", "return", 2000, seed=4)
+    assert spec.run_spec().run() == trial  # the run the score repeats, as a sweep keys it
+    (swept,) = expand_grid("d", "amtds-esc", "return", [4], ticks=2000)
+    assert spec.run_spec().key == swept.key
+    with pytest.raises(ValueError, match="start='warm' repeats no run_trial"):
+        EvalSpec("amtds-esc", map="d", start="warm").run_spec()
     np.testing.assert_array_equal(score["D"], trial.D)
     assert score["D_mean"] == pytest.approx(trial.D_mean)
     assert score["C_mean"] == pytest.approx(trial.C_mean)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import ccpp_env
-from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid, run_sweep
+from ccpp_env.sweep import ResultStore, RunSpec, expand_grid, run_sweep
 from ccpp_env.sweep.runner import run_spec
 
 #: These tests start processes that load the compiled core.
@@ -43,7 +43,7 @@ def test_grid_spells_out_every_combination_once():
     with pytest.raises(ValueError, match="strategies='greedy'"):
         expand_grid(strategies="greedy")
     with pytest.raises(ValueError, match="epsilon=2"):
-        TrialSpec("b", "pgs", "usual", 0, options=(("epsilon", 2),))
+        RunSpec("b", "pgs", "usual", 0, options=(("epsilon", 2),))
 
 
 def test_small_sweep_on_two_workers_stores_exactly_run_trial(tmp_path):
@@ -287,3 +287,22 @@ def test_sweep_seeds_are_read_as_in_every_command_a_bare_number_is_one_seed(tmp_
     for name, seeds in (("one", {2}), ("range", {3, 4}), ("list", {7, 9})):
         with ResultStore(tmp_path / f"{name}.sqlite") as store:
             assert {row["seed"] for row in store.rows()} == seeds, name
+
+
+def test_a_run_spec_is_one_run_as_data_and_run_is_run_trial_of_it():
+    from ccpp_env.maps import MapSpec
+    from ccpp_env.runs import RunSpec
+
+    spec = RunSpec("b", "pgs", "return", 2, n_agents=3, ticks=400,
+                   options=(("return_mode", "dock"), ("epsilon", 0.2)))  # fmt: skip
+    assert spec.map == MapSpec("b") and spec.options == (("epsilon", 0.2), ("return_mode", "dock"))
+    assert spec.return_mode == "dock" and spec.map_name == "b"
+    expected = ccpp_env.run_trial("b", "pgs", "return", 400, 2, 3, return_mode="dock",
+                                  epsilon=0.2, warmup=100)  # fmt: skip
+    assert spec.run(warmup=100) == expected
+    with pytest.raises(TypeError, match="seed is not valid here; a RunSpec holds what runs"):
+        spec.run(seed=3)
+    with pytest.raises(ValueError, match="map='tiny' is not valid"):
+        RunSpec("tiny", "pgs", "usual", 0)  # a map's text is a MapSpec
+    with pytest.raises(ValueError, match="seed=-1"):
+        RunSpec("b", "pgs", "usual", -1)

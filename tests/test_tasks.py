@@ -20,7 +20,7 @@ from ccpp_env.cli import main
 from ccpp_env.cli.tasks import add_tasks
 from ccpp_env.envs import EnvConfig
 from ccpp_env.maps import MapSpec, parse_map
-from ccpp_env.sweep import ResultStore, TrialSpec, expand_grid
+from ccpp_env.sweep import ResultStore, RunSpec, expand_grid
 from ccpp_env.sweep.report import summarize
 from ccpp_env.sweep.runner import run_spec
 from ccpp_env.sweep.spec import expand_tasks
@@ -315,7 +315,7 @@ def test_report_reads_a_sweep_of_a_task_with_its_own_map(tmp_path):
 
 def test_report_bounds_the_map_each_trial_played_and_keeps_two_maps_of_one_name_apart(tmp_path):
     # was the bound of the packaged map a for both, and one row of the two trials
-    specs = [TrialSpec(MapSpec("a", options=(("half_size", 10), ("share", share))), "pgs",
+    specs = [RunSpec(MapSpec("a", options=(("half_size", 10), ("share", share))), "pgs",
                        "usual", 0, n_agents=4, ticks=500) for share in (0.3, 0.6)]  # fmt: skip
     with ResultStore(tmp_path / "variants.sqlite") as store:
         for spec in specs:
@@ -336,6 +336,8 @@ def test_evaluate_task_scores_the_task_and_refuses_a_map_beside_it(capsys):
     assert (spec.map, spec.n_agents) == ("tiny-v0", 4)
     score = evaluate(spec)
     trial = run_task("tiny-v0", "pgs", "usual", 1500, 1)
+    assert spec.run_spec() == get_task("tiny-v0").run_spec("pgs", "usual", 1500, 1)
+    assert spec.run_spec().run() == trial
     np.testing.assert_array_equal(score["D"], trial.D)  # the scripted agents repeat run_trial
     assert score["map"] == "tiny-v0" and score["d_req"] == 9.3
     assert "task" not in EvalSpec("pgs", map="d").identity()  # the keys of older scores

@@ -15,9 +15,9 @@ from typing import Any, TypeVar
 
 from ccpp_env.checks import check_choice, check_int
 from ccpp_env.extras import require
-from ccpp_env.sweep.spec import TrialSpec
+from ccpp_env.runs import RunSpec
 from ccpp_env.sweep.store import ResultStore, code_version
-from ccpp_env.trial import TrialResult, run_trial
+from ccpp_env.trial import TrialResult
 
 BACKENDS = ("local", "ray")
 T = TypeVar("T")
@@ -38,13 +38,13 @@ class SweepSummary:
     claimed_elsewhere: int = 0
 
 
-def run_spec(spec: TrialSpec) -> TrialResult:
+def run_spec(spec: RunSpec) -> TrialResult:
     """Run one trial (in a worker)."""
-    return run_trial(**spec.run_kwargs())
+    return spec.run()
 
 
 def run_sweep(
-    specs: Sequence[TrialSpec],
+    specs: Sequence[RunSpec],
     db: str | Path,
     workers: int = 2,
     backend: str = "local",
@@ -85,9 +85,9 @@ def run_sweep(
                 stacklevel=2,
             )
         bar = _progress(len(todo)) if progress else None
-        skipped: list[TrialSpec] = []
+        skipped: list[RunSpec] = []
 
-        def claimed() -> Iterator[TrialSpec]:
+        def claimed() -> Iterator[RunSpec]:
             for spec in todo:
                 if store.claim(spec.key):
                     yield spec

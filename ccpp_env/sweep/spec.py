@@ -1,93 +1,16 @@
-"""What one trial of a sweep is, and how a grid of them is spelled out."""
+"""How a grid of trials is spelled out, as ``RunSpec`` objects (``ccpp_env.runs``)."""
 
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
-from ccpp_env.checks import check_choice, check_int
-from ccpp_env.config import (
-    PAPER_REGIMES,
-    PAPER_STRATEGIES,
-    REGIMES,
-    RETURN_MODES,
-    STRATEGIES,
-    ModelConfig,
-)
+from ccpp_env.config import PAPER_REGIMES, PAPER_STRATEGIES, REGIMES, RETURN_MODES, STRATEGIES
 from ccpp_env.controllers.registry import unit_named
 from ccpp_env.maps import MAP_NAMES, MapSpec
+from ccpp_env.runs import RunSpec
 from ccpp_env.tasks import get_task
-
-
-@dataclass(frozen=True)
-class TrialSpec:
-    """One ``run_trial`` call of a sweep.
-
-    Attributes:
-        map: the map (a ``MapSpec``; the name of a paper map is read as one).
-        strategy: target decision strategy.
-        regime: behaviour regime.
-        seed: seed.
-        n_agents: number of agents.
-        ticks: ticks.
-        options: other ModelConfig fields, as sorted (name, value) pairs.
-
-    The key is the trial's whole configuration: the map's label and, when set, its text,
-    layout options and legend (``MapSpec.as_dict``), the fleet, every option. A paper map
-    without options is its name only, so the keys of paper-map trials are those of the
-    sweeps stored before the other map fields existed.
-    """
-
-    map: MapSpec
-    strategy: str
-    regime: str
-    seed: int
-    n_agents: int = 20
-    ticks: int = 500_000
-    options: tuple[tuple[str, Any], ...] = field(default=())
-
-    def __post_init__(self) -> None:
-        if isinstance(self.map, str):
-            check_choice("map", self.map, MAP_NAMES)  # a text needs a MapSpec
-        object.__setattr__(self, "map", MapSpec.of(self.map))
-        ModelConfig.from_options(  # validates every value, names the bad one
-            strategy=self.strategy, regime=self.regime, n_agents=self.n_agents,
-            **dict(self.options),
-        )  # fmt: skip
-        check_int("ticks", self.ticks)
-
-    @property
-    def map_name(self) -> str:
-        """The map's label: the paper map's letter, or the name of the map's text."""
-        return self.map.label
-
-    @property
-    def return_mode(self) -> str:
-        """The Return reading in force (``charge`` unless an option says ``dock``)."""
-        return str(dict(self.options).get("return_mode", "charge"))
-
-    def as_dict(self) -> dict[str, Any]:
-        """A JSON-ready description (the map's fields flat, options as a mapping)."""
-        data = {name: getattr(self, name) for name in ("strategy", "regime", "seed",
-                                                        "n_agents", "ticks")}  # fmt: skip
-        return {**self.map.as_dict(), **data, "options": dict(self.options)}
-
-    @property
-    def key(self) -> str:
-        """A stable identity: the SHA-256 of the canonical JSON of the trial."""
-        text = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-    def run_kwargs(self) -> dict[str, Any]:
-        """The keyword arguments of ``run_trial``."""
-        return dict(
-            **self.map.arguments(), strategy=self.strategy, regime=self.regime,
-            ticks=self.ticks, seed=self.seed, n_agents=self.n_agents, **dict(self.options),
-        )  # fmt: skip
 
 
 def _names(
@@ -113,7 +36,7 @@ def expand_grid(
     ticks: int = 500_000,
     return_modes: str | Sequence[str] = ("charge",),
     options: Mapping[str, Sequence[Any]] | None = None,
-) -> list[TrialSpec]:
+) -> list[RunSpec]:
     """Every combination, as trial specs (``"all"`` or comma-separated names accepted).
 
     ``return_modes`` multiplies only the regimes with a Return (``return``); ``both``
@@ -123,7 +46,7 @@ def expand_grid(
     to sweep.
     """
     return [
-        TrialSpec(MapSpec(map_name), strategy, regime, seed, agents, ticks, extra)
+        RunSpec(MapSpec(map_name), strategy, regime, seed, agents, ticks, extra)
         for map_name in _names(maps, MAP_NAMES, "maps")
         for strategy, regime, agents, extra, seed in _cells(
             strategies, regimes, seeds, n_agents, return_modes, options
@@ -140,7 +63,7 @@ def expand_tasks(
     ticks: int = 500_000,
     return_modes: str | Sequence[str] = ("charge",),
     options: Mapping[str, Sequence[Any]] | None = None,
-) -> list[TrialSpec]:
+) -> list[RunSpec]:
     """``expand_grid`` over named tasks (``ccpp_env.tasks``) instead of maps.
 
     Each task gives its map, its fleet (unless ``n_agents`` says otherwise) and its model
@@ -149,17 +72,18 @@ def expand_tasks(
     are those of its map (``expand_grid``) with the same options.
     """
     chosen = [get_task(name) for name in (tasks.split(",") if isinstance(tasks, str) else tasks)]
-    specs = []
-    for task in chosen:
-        kwargs = task.model_arguments()
-        agents = [kwargs.pop("n_agents")] if n_agents is None else list(n_agents)
-        kwargs.pop("n_agents", None)
+    return [
+        task.run_spec(strategy, regime, ticks, seed, n_agents=count, **dict(extra))
+        for task in chosen
         for strategy, regime, count, extra, seed in _cells(
-            strategies, regimes, seeds, agents, return_modes, options
-        ):
-            merged = tuple(sorted({**kwargs, **dict(extra)}.items()))
-            specs.append(TrialSpec(task.map, strategy, regime, seed, count, ticks, merged))
-    return specs
+            strategies,
+            regimes,
+            seeds,
+            [task.n_agents] if n_agents is None else n_agents,
+            return_modes,
+            options,
+        )  # fmt: skip
+    ]
 
 
 def _cells(

@@ -22,7 +22,7 @@ import numpy as np
 
 from ccpp_env import __version__
 from ccpp_env.core.jit import source_digest
-from ccpp_env.sweep.spec import TrialSpec
+from ccpp_env.runs import RunSpec
 from ccpp_env.trial import TrialResult
 
 SCHEMA = """
@@ -181,7 +181,7 @@ class ResultStore:
         if self._claiming:
             self._db.execute("DELETE FROM claims WHERE owner = ?", (self.owner,))
 
-    def add(self, spec: TrialSpec, result: TrialResult) -> bool:
+    def add(self, spec: RunSpec, result: TrialResult) -> bool:
         """Store one finished trial in one transaction; False if it was there already."""
         row = (
             spec.key, spec.map_name, spec.strategy, spec.regime, spec.return_mode, spec.seed,
