@@ -84,6 +84,29 @@ def test_the_env_plays_the_controller_of_its_action_mode():
         assert unit.mode_code == env.static.sim.params.controller
 
 
+def test_an_action_mode_declares_its_actions_and_masks_and_the_env_takes_them():
+    masks_stub = inspect.signature(registry.fill_masks).parameters
+    for mode in registry.ACTION_MODES:
+        unit = registry.unit_for_mode(mode)
+        assert inspect.signature(unit.masks.py_func).parameters == masks_stub, unit.summary
+        env = ccpp_env.parallel_env(map_name="d", n_agents=3, action_mode=mode)
+        assert env.action_space("robot_0").n == env.n_actions == len(unit.actions)
+        assert env.env_config.moves is unit.every_tick
+        observations, infos = env.reset(seed=2)
+        for _ in range(5):  # the compiled dispatch's masks are the unit's, called from Python
+            expected = np.zeros((3, env.n_actions), dtype=np.int8)
+            unit.masks(env.static.sim, env.episode, expected)
+            shown = np.stack([infos[agent]["action_mask"] for agent in env.possible_agents])
+            np.testing.assert_array_equal(shown, expected)
+            masks = dict(zip(env.possible_agents, expected, strict=True))
+            actions = {a: int(np.flatnonzero(masks[a])[-1]) for a in env.agents}
+            observations, _, _, _, infos = env.step(actions)
+    moves = registry.unit_for_mode("move")
+    for changed in ({"masks": None}, {"actions": None}, {"action_mode": None}):
+        with pytest.raises(ValueError, match="an action mode declares both"):
+            dataclasses.replace(moves, **changed)
+
+
 @pytest.mark.parametrize(
     ("strategy", "regime", "action_mode", "refused"),
     [

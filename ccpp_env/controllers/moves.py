@@ -18,11 +18,10 @@ import numpy as np
 from ccpp_env.controllers.unit import Unit
 from ccpp_env.core.graph import Graph, distance
 from ccpp_env.core.jit import inline_kernel, kernel
-from ccpp_env.core.world import Act, World
+from ccpp_env.core.world import Act
 from ccpp_env.planning.codes import FIRST_MOVE, Action, Controller, Mode, Trip
 from ccpp_env.planning.decisions import finish_charge, start_trip
 from ccpp_env.planning.episode import Episode, Static
-from ccpp_env.planning.fleet import Fleet
 from ccpp_env.planning.paths import next_step
 from ccpp_env.planning.presence import Presence
 
@@ -91,14 +90,14 @@ def plan_moves(t: int, static: Static, episode: Episode, rng: np.random.Generato
 
 
 @kernel
-def fill_move_masks(
-    graph: Graph, world: World, fleet: Fleet, masks: np.ndarray, nearest: bool = False
-) -> None:
+def move_masks(static: Static, episode: Episode, masks: np.ndarray) -> None:
     """Write each agent's legal ``Action`` (1) into ``masks`` (n, len(Action)) int8.
 
-    With ``nearest`` (``charge_at="nearest"``) a free robot's home is the base nearest it, as
+    With ``charge_at="nearest"`` a free robot's home is the base nearest it, as
     ``plan_moves`` will take it.
     """
+    graph, world, fleet = static.graph, episode.world, episode.fleet
+    nearest = static.params.charge_nearest
     masks[:] = 0
     for i in range(world.agents.shape[0]):
         agent = world.agents[i]
@@ -142,6 +141,9 @@ UNIT = Unit(
     build=_build,
     action_mode="move",
     mode_code=Controller.MOVES,
+    actions=Action,
+    masks=move_masks,
+    every_tick=True,
     adopt=free_patrols,
     compile_seconds=10,
 )

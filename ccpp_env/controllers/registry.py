@@ -116,3 +116,22 @@ def _constants_class(static: Any) -> type:
     """The class of ``Static.controller`` in numba's type of a ``Static``."""
     constants: type = static.types[static.fields.index("controller")].instance_class
     return constants
+
+
+def fill_masks(static: Static, episode: Episode, masks: np.ndarray) -> None:
+    """Write the legal actions of the env's mode into ``masks``: its unit's ``masks``."""
+    masks_of = unit_of(static).masks
+    assert masks_of is not None  # the env plays action modes only
+    masks_of(static, episode, masks)
+
+
+@overload(fill_masks, jit_options=INLINED)
+def _fill_masks(static: Static, episode: Episode, masks: np.ndarray) -> Any:
+    """In compiled code: the body of the unit's ``masks``, chosen from the constants' type.
+
+    One mode's masks per compiled env, as ``plan_controller`` chooses the plan.
+    """
+    masks_of = _BY_CONSTANTS[_constants_class(static)].masks
+    if masks_of is None:
+        return None  # numba: no implementation for a controller no action mode plays
+    return masks_of.py_func  # type: ignore[attr-defined]

@@ -260,6 +260,28 @@ def build_plan(graph: Graph, config: ModelConfig, d_req: float | None) -> Script
     return ScriptedPlan(rows=build_class_rows(graph, graph.p if config.known_p else None))
 
 
+@kernel
+def choice_masks(static: Static, episode: Episode, masks: np.ndarray) -> None:
+    """Legal ``Choice`` (1) per agent into ``masks`` (n, len(Choice)) int8.
+
+    Robots not awaiting a choice may only NOOP; at a checkpoint NOOP keeps the trip, WAIT is
+    legal only at the base and outside checkpoints, RETURN unless at the base and full.
+    """
+    world, fleet = episode.world, episode.fleet
+    masks[:] = 0
+    for i in range(world.agents.shape[0]):
+        planner, agent = fleet.planners[i], world.agents[i]
+        at_base = agent.position == agent.home
+        if not planner.awaiting or agent.status != Presence.ACTIVE:
+            masks[i, Choice.NOOP] = 1
+            continue
+        masks[i, Choice.NOOP] = planner.checkpoint  # at a checkpoint: keep going
+        for choice in range(Choice.R, Choice.BNPS + 1):
+            masks[i, choice] = 1
+        masks[i, Choice.RETURN] = not at_base or agent.battery < agent.b_max
+        masks[i, Choice.WAIT] = at_base and not planner.checkpoint
+
+
 UNIT = Unit(
     names=("r", "pgs", "rs", "bnps", "amtds", "amtds-esc"),
     codes=(
@@ -276,5 +298,7 @@ UNIT = Unit(
     build=build_plan,
     action_mode="strategy",
     mode_code=Controller.EXTERNAL,
+    actions=Choice,
+    masks=choice_masks,
     compile_seconds=30,
 )

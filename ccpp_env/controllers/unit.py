@@ -2,8 +2,9 @@
 
 A controller is one module (or package) that ends in ``UNIT = Unit(...)``: the names it
 answers to, what it checks, what it builds from the map and the config (its constants,
-``Static.controller``), its state at a reset (``Episode.controller``), its planning step
-and how it takes over a fleet another controller ran. ``ccpp_env.controllers.registry``
+``Static.controller``), its state at a reset (``Episode.controller``), its planning step,
+how it takes over a fleet another controller ran and, if an env's action mode plays it,
+that mode's actions and masks. ``ccpp_env.controllers.registry``
 lists the units; everything else (the config, the command line, the sweeps, the
 evaluation, the env) learns the names from it. ``docs/architecture.md`` walks through
 adding one.
@@ -13,9 +14,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from ccpp_env.config import ModelConfig
     from ccpp_env.core.graph import Graph
     from ccpp_env.planning.episode import Episode, Static
@@ -62,6 +66,14 @@ class Unit:
         action_mode: the env's action mode whose choices it plays (``mode_code`` is then its
             ``PlanParams.controller``); its named strategies act through it as env policies.
             None: the evaluation plays it in the simulation, from the env's start state.
+        actions: with ``action_mode``, the IntEnum of the mode's actions: the env's action
+            space is ``Discrete(len(actions))``, and an action out of range counts as 0.
+        masks: with ``action_mode``, a kernel ``masks(static, episode, masks)`` that writes
+            each robot's legal actions (1, else 0) into ``masks`` (n, len(actions)) int8;
+            the env's observations and infos carry them after every step.
+        every_tick: with ``action_mode``, whether every robot acts at every tick (an env
+            step is one tick); else an env step plays on to the next robots awaiting a
+            choice, and the others may only take action 0.
         adopt: ``adopt(static, episode)`` takes over a fleet another controller ran (a warm
             start): its state is ``init``'s, the robots are where that fleet left them.
         compile_seconds: about how long the tick loop with its plan takes to compile from an
@@ -81,6 +93,9 @@ class Unit:
     needs_requirement: bool = False
     action_mode: str | None = None
     mode_code: int = -1
+    actions: type[IntEnum] | None = None
+    masks: Callable[[Static, Episode, np.ndarray], None] | None = None
+    every_tick: bool = False
     adopt: Callable[[Static, Episode], None] = field(default=_keep)
     compile_seconds: int = 30
 
@@ -94,4 +109,11 @@ class Unit:
         if len(self.codes) != len(self.names):
             raise ValueError(
                 f"codes={self.codes!r} is not valid for names={self.names!r}: one code per name"
+            )
+        played = self.action_mode is not None
+        if played != (self.actions is not None) or played != (self.masks is not None):
+            raise ValueError(
+                f"action_mode={self.action_mode!r} with actions={self.actions!r} and "
+                f"masks={self.masks!r} is not valid: an action mode declares both, and only "
+                "an action mode declares them"
             )

@@ -20,9 +20,9 @@ from ccpp_env.checks import (
     normalize_numbers,
 )
 from ccpp_env.config import PAPER_STRATEGIES, ModelConfig
+from ccpp_env.controllers.registry import ACTION_MODES, unit_for_mode
 from ccpp_env.maps.spec import MAP_ARGUMENTS
 
-ACTION_MODES = ("move", "strategy")
 RENDER_MODES = ("human", "rgb_array", "ansi")
 REWARDS = ("paper", "dirt", "dirt_energy", "constrained")
 STARTS = ("paper", "staggered", "warm")
@@ -87,7 +87,7 @@ class EnvConfig:
         check_int("obs_radius", self.obs_radius, maximum=100)
         check_int("coarse_size", self.coarse_size, maximum=256)
         check_int("max_ticks", self.max_ticks, none_ok=True, maximum=MAX_TICKS)
-        if self.max_ticks is not None and self.action_mode == "move":
+        if self.max_ticks is not None and self.moves:
             raise ValueError("max_ticks applies to action_mode='strategy'; use max_cycles")
         if self.start == "warm":  # the episode's clock starts at warm_ticks
             episode = self.max_cycles if self.moves else self.max_ticks or 1
@@ -105,8 +105,8 @@ class EnvConfig:
 
     @property
     def moves(self) -> bool:
-        """Whether robots act every tick (``action_mode="move"``)."""
-        return self.action_mode == "move"
+        """Whether robots act every tick (``action_mode="move"``: its ``Unit.every_tick``)."""
+        return unit_for_mode(self.action_mode).every_tick
 
 
 ENV_FIELDS = tuple(f.name for f in dataclasses.fields(EnvConfig))

@@ -21,13 +21,12 @@ from typing import NamedTuple
 import numpy as np
 from numba.typed import List
 
-from ccpp_env.controllers.moves import fill_move_masks
+from ccpp_env.controllers.registry import fill_masks
 from ccpp_env.controllers.tick import advance
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.jit import allocating_entry, kernel
 from ccpp_env.envs.observations import CoarseMap, ObsParams, observe
-from ccpp_env.planning.codes import NO_CHOICE, Action, Choice, Controller, Gain, Mode, Trip
-from ccpp_env.planning.decisions import fill_choice_masks
+from ccpp_env.planning.codes import NO_CHOICE, Gain, Mode, Trip
 from ccpp_env.planning.episode import Episode, Static
 
 
@@ -59,9 +58,6 @@ class Status(IntEnum):
 
 
 N_STATUS = len(Status)
-#: Both action spaces are Discrete(7): ``Action`` in move mode, ``Choice`` in strategy mode.
-N_ACTIONS = len(Action)
-assert len(Choice) == N_ACTIONS
 
 
 class RewardParams(NamedTuple):
@@ -80,12 +76,21 @@ class RewardParams(NamedTuple):
 
 
 class EnvStatic(NamedTuple):
-    """The constants of the env's episodes, and ``max_ticks``, the ticks an episode may play."""
+    """The constants of the env's episodes.
+
+    Attributes:
+        sim: the simulation's constants; its controller is the one the action mode plays.
+        obs: what the robots observe.
+        reward: the reward's weights.
+        max_ticks: the ticks an episode may play.
+        every_tick: whether every robot acts at every tick (the mode's ``Unit.every_tick``).
+    """
 
     sim: Static
     obs: ObsParams
     reward: RewardParams
     max_ticks: int
+    every_tick: bool
 
 
 class EnvCopy(NamedTuple):
@@ -120,11 +125,8 @@ def observe_copy(static: EnvStatic, copy: EnvCopy, one_tick: bool) -> None:
     """Masks, flags and observations of the copy's current state."""
     sim, episode = static.sim, copy.episode
     graph, world, fleet = sim.graph, episode.world, episode.fleet
-    moves = sim.params.controller == Controller.MOVES
-    if moves:
-        fill_move_masks(graph, world, fleet, copy.masks, sim.params.charge_nearest)
-    else:
-        fill_choice_masks(world, fleet, copy.masks)
+    moves = static.every_tick
+    fill_masks(sim, episode, copy.masks)
     copy.status[Status.TICK] = world.clock[0]
     copy.status[Status.WINDOWS] = episode.metrics.window[0].n_closed
     copy.status[Status.DIRT] = episode.dirt.counters[REMAINING]
@@ -184,7 +186,7 @@ def run_copies(
     gains.
     """
     static = statics[0]
-    moves = static.sim.params.controller == Controller.MOVES
+    moves, n_actions = static.every_tick, copies[0].masks.shape[1]
     for k in range(len(copies)):
         if only >= 0 and k != only:
             continue
@@ -196,7 +198,7 @@ def run_copies(
             control, planners = episode.control, episode.fleet.planners
             for i in range(planners.shape[0]):
                 action = actions[k, i]
-                if action < 0 or action >= N_ACTIONS:
+                if action < 0 or action >= n_actions:
                     action = 0  # out of range: STAY or NOOP
                 control.choices[i] = action if moves or planners[i].awaiting else NO_CHOICE
             control.gains[:] = 0.0
@@ -215,6 +217,7 @@ def new_copy(
     obs_rng: np.random.Generator,
     coarse_map: CoarseMap,
     n_observations: int,
+    n_actions: int,
 ) -> EnvCopy:
     """A copy of ``episode`` whose robots observe ``n_observations`` values each."""
     n = episode.world.agents.shape[0]
@@ -224,7 +227,7 @@ def new_copy(
         obs_rng=obs_rng,
         coarse_map=coarse_map,
         observations=np.zeros((n, n_observations), dtype=np.float32),
-        masks=np.zeros((n, N_ACTIONS), dtype=np.int8),
+        masks=np.zeros((n, n_actions), dtype=np.int8),
         flags=np.zeros((n, N_FLAGS), dtype=np.bool_),
         rewards=np.zeros(n),
         status=np.zeros(N_STATUS, dtype=np.int64),

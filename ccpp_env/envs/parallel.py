@@ -13,6 +13,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from ccpp_env.config import ModelConfig
+from ccpp_env.controllers.registry import unit_for_mode
 from ccpp_env.core.graph import build_graph
 from ccpp_env.envs.config import RENDER_MODES, EnvConfig, split_env_arguments
 from ccpp_env.envs.copies import (
@@ -27,7 +28,7 @@ from ccpp_env.envs.copies import (
 from ccpp_env.envs.observations import ObsParams, init_coarse_map, observation_size
 from ccpp_env.envs.rendering import FrameStatus, ansi_frame, rgb_frame
 from ccpp_env.maps import resolve_map, resolve_requirement
-from ccpp_env.planning.codes import Action, Choice, Gain
+from ccpp_env.planning.codes import Gain
 from ccpp_env.planning.presence import FOREVER, Presence
 from ccpp_env.simulation import Episode, build_static, new_episode, warm_start
 
@@ -238,8 +239,10 @@ class CCPPEnv(ParallelEnv):
             self.grid_map.floor, self.grid_map.p_grid, self.grid_map.base, self.grid_map.bases,
             robots=self.config.n_agents,
         )  # fmt: skip
-        moves = s.moves
-        self.n_actions = len(Action) if moves else len(Choice)
+        mode = unit_for_mode(s.action_mode)
+        moves = mode.every_tick
+        assert mode.actions is not None  # an action mode declares its actions
+        self.n_actions = len(mode.actions)
         d_req = float(self.d_req) if self.d_req is not None else math.inf
         self._static = EnvStatic(
             sim=build_static(
@@ -250,6 +253,7 @@ class CCPPEnv(ParallelEnv):
             obs=ObsParams(d_req, self.config.n_range, self.config.t_s, s.obs_radius),
             reward=self.reward_params(),
             max_ticks=self.start_tick + self.max_ticks,  # on the simulation's clock
+            every_tick=moves,
         )  # fmt: skip
         self._warm_static = (
             build_static(self.graph, dataclasses.replace(self.config, strategy=s.warm_fleet,
@@ -363,6 +367,7 @@ class CCPPEnv(ParallelEnv):
             self._rng if self._moves else self._obs_rng,  # move mode: one generator
             init_coarse_map(self.graph, self.env_config.coarse_size, episode.rates.p),
             self._obs_size,
+            self.n_actions,
         )
         self._batch = CopyBatch(static, [self._copy])
         self._batch.start(0)

@@ -38,7 +38,6 @@ from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.meta import select_strategy, trip_reward, update_q
 from ccpp_env.planning.neighbourhood import ClassRows
 from ccpp_env.planning.paths import check_trip, planned_path_dirt
-from ccpp_env.planning.presence import Presence
 from ccpp_env.planning.release import hold_at_base
 from ccpp_env.planning.strategies import (
     target_bnps,
@@ -317,27 +316,6 @@ def take_choice(planner: np.record, i: int, control: Control, checkpoint: bool) 
 def is_strategy_choice(choice: int) -> bool:
     """Whether ``choice`` names a target decision strategy (R, PGS, RS or BNPS)."""
     return Choice.R <= choice <= Choice.BNPS
-
-
-@kernel
-def fill_choice_masks(world: World, fleet: Fleet, masks: np.ndarray) -> None:
-    """Legal ``Choice`` (1) per agent into ``masks`` (n, len(Choice)) int8.
-
-    Robots not awaiting a choice may only NOOP; at a checkpoint NOOP keeps the trip, WAIT is
-    legal only at the base and outside checkpoints, RETURN unless at the base and full.
-    """
-    masks[:] = 0
-    for i in range(world.agents.shape[0]):
-        planner, agent = fleet.planners[i], world.agents[i]
-        at_base = agent.position == agent.home
-        if not planner.awaiting or agent.status != Presence.ACTIVE:
-            masks[i, Choice.NOOP] = 1
-            continue
-        masks[i, Choice.NOOP] = planner.checkpoint  # at a checkpoint: keep going
-        for choice in range(Choice.R, Choice.BNPS + 1):
-            masks[i, choice] = 1
-        masks[i, Choice.RETURN] = not at_base or agent.battery < agent.b_max
-        masks[i, Choice.WAIT] = at_base and not planner.checkpoint
 
 
 @kernel
