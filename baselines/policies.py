@@ -68,11 +68,15 @@ class ScriptedPolicy:
         self._env = env
         self.rng = env.rng if self.seed is None else np.random.default_rng(self.seed)
         # The env's planner parameters, with this agent's controller and regime.
-        self.params = env.static.sim.params._replace(
+        sim = env.static.sim
+        self.params = sim.params._replace(
             controller=self.controller, use_return=self.use_return, use_wait=self.use_wait,
-            dock=self.dock, release=self.release,
+            dock=self.dock,
         )  # fmt: skip
-        self._agent_static = env.static.sim._replace(params=self.params)  # built once
+        release = sim.controller.release._replace(active=self.release)
+        self._agent_static = sim._replace(  # built once
+            params=self.params, controller=sim.controller._replace(release=release)
+        )
         self.q = np.zeros((n, N_STRATEGIES))
         self.updated_trip = np.full(n, -1)  # the trip whose reward Q already has
         self.returned = np.zeros(n, dtype=bool)  # the running charge ended a Return

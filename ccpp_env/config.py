@@ -417,11 +417,6 @@ class ModelConfig:
             b_cons=b_cons,
             el_lag=EL_TIMES[self.el_time],
             sequential=False,
-            release=self.regime == "release",
-            release_true=self.release_estimate == "true",
-            release_target=(1.0 - float(self.release_margin))
-            * (float(d_req) if d_req is not None else math.inf),
-            release_gap=self.release_gap,
             charge_nearest=self.charge_at == "nearest",
             known_p=self.known_p,
             rate_prior_ticks=float(self.rate_prior_ticks),

@@ -38,6 +38,7 @@ from ccpp_env.planning.fleet import Control, Fleet, PlanParams
 from ccpp_env.planning.neighbourhood import ClassRows, build_class_rows
 from ccpp_env.planning.paths import check_trip, next_step
 from ccpp_env.planning.presence import Presence
+from ccpp_env.planning.release import ReleaseParams, init_released_at, release_params
 
 if TYPE_CHECKING:
     from ccpp_env.config import ModelConfig
@@ -250,14 +251,35 @@ class ScriptedPlan(NamedTuple):
 
     Attributes:
         rows: the graph's nodes by dirt class and row (BNPS; one class when P is unknown).
+        release: the ``release`` regime's constants (``planning/release.py``).
     """
 
     rows: ClassRows
+    release: ReleaseParams
+
+
+class ScriptedState(NamedTuple):
+    """The state of the scripted agents (``Episode.controller``).
+
+    Attributes:
+        released_at: (n,) int64 the ``release`` regime's tick each robot last left the base
+            when free to (``planning/release.py``).
+    """
+
+    released_at: np.ndarray
 
 
 def build_plan(graph: Graph, config: ModelConfig, d_req: float | None) -> ScriptedPlan:
-    """BNPS's rows, by the map's dirt classes, or one class when P is unknown."""
-    return ScriptedPlan(rows=build_class_rows(graph, graph.p if config.known_p else None))
+    """BNPS's rows (by dirt class, or one class when P is unknown), and ``release``'s."""
+    return ScriptedPlan(
+        rows=build_class_rows(graph, graph.p if config.known_p else None),
+        release=release_params(config, d_req),
+    )
+
+
+def init_state(static: Static, config: ModelConfig) -> ScriptedState:
+    """No robot has left the base yet."""
+    return ScriptedState(released_at=init_released_at(config.n_agents))
 
 
 @kernel
@@ -296,6 +318,7 @@ UNIT = Unit(
     plan=plan_fleet,
     constants=ScriptedPlan,
     build=build_plan,
+    init=init_state,
     action_mode="strategy",
     mode_code=Controller.EXTERNAL,
     actions=Choice,

@@ -118,7 +118,7 @@ def wants_to_save(
     """
     graph, params = static.graph, static.params
     world, fleet, log = episode.world, episode.fleet, episode.checks
-    if params.release and kind == Check.WAIT:  # the release regime's test at the base
+    if static.controller.release.active and kind == Check.WAIT:  # the release regime's test
         return hold_at_base(i, t, kind, static, episode)
     agent = world.agents[i]
     if agent.n_visited < params.min_visited:

@@ -51,18 +51,11 @@ class PlanParams(NamedTuple):
     b_cons: float
     el_lag: int
     sequential: bool
-    release: bool
-    release_true: bool
-    release_target: float
-    release_gap: int
     charge_nearest: bool
     known_p: bool
     rate_prior_ticks: float
     pgs_sqrt: bool
 
-
-#: A tick long before any episode (``released_at`` of a robot that never left the base).
-NEVER = -(2**40)
 
 #: Per agent planner memory (see ``Fleet``).
 PLANNER_DTYPE = record_dtype(
@@ -86,7 +79,6 @@ PLANNER_DTYPE = record_dtype(
         ("awaiting", np.bool_),  # EXTERNAL: waits for a choice before it can plan this tick
         ("checkpoint", np.bool_),  # EXTERNAL: the awaited choice is a mid-trip checkpoint
         ("charged", np.bool_),  # the decision due follows a full charge (the Wait check's cue)
-        ("released_at", np.int64),  # ``release``: the tick it last left the base when free to
     ]
 )
 
@@ -123,7 +115,6 @@ def init_fleet(
     planners["pending"] = Check.WAIT if wait_first else Check.NONE
     planners["rest_kind"] = Check.NONE
     planners["theta"] = np.nan
-    planners["released_at"] = NEVER
     return Fleet(
         planners=planners,
         recent=np.zeros((n_agents, params.t_l), dtype=np.int64),

@@ -18,11 +18,52 @@ Two estimates (``release_estimate``):
 
 from __future__ import annotations
 
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
 import numpy as np
 
 from ccpp_env.core.dirt import REMAINING
 from ccpp_env.core.jit import inline_kernel, kernel
 from ccpp_env.planning.episode import Episode, Static
+
+if TYPE_CHECKING:
+    from ccpp_env.config import ModelConfig
+
+#: A tick long before any episode (``released_at`` of a robot that never left the base).
+NEVER = -(2**40)
+
+
+class ReleaseParams(NamedTuple):
+    """The regime's constants, a part of the scripted agents' (``ScriptedPlan.release``).
+
+    Attributes:
+        active: the regime is ``release`` (else the paper's Wait test runs).
+        true_estimate: estimate D_t by the true floor (``release_estimate="true"``).
+        target: (1 - ``release_margin``) D_req: a robot stays while the estimate is below.
+        gap: ``release_gap``, the ticks between two robots leaving the base.
+    """
+
+    active: bool
+    true_estimate: bool
+    target: float
+    gap: int
+
+
+def release_params(config: ModelConfig, d_req: float | None) -> ReleaseParams:
+    """The regime's constants under ``config``, with ``d_req`` the requirement in force."""
+    requirement = float(d_req) if d_req is not None else math.inf
+    return ReleaseParams(
+        active=config.regime == "release",
+        true_estimate=config.release_estimate == "true",
+        target=(1.0 - float(config.release_margin)) * requirement,
+        gap=config.release_gap,
+    )
+
+
+def init_released_at(n_agents: int) -> np.ndarray:
+    """(n,) int64 the tick each robot last left the base when free to: none yet."""
+    return np.full(n_agents, NEVER, dtype=np.int64)
 
 
 @kernel
@@ -39,23 +80,26 @@ def hold_at_base(i: int, t: int, kind: int, static: Static, episode: Episode) ->
     """Whether robot i, charged at the base and deciding at time t, stays (rests T_wait).
 
     It leaves when the estimate is over the target and the last robot left at least
-    ``release_gap`` ticks ago; leaving, it records the tick. The test goes to the check log
+    ``release_gap`` ticks ago; leaving, it records the tick. The regime's constants are the
+    scripted agents' (``static.controller.release``), its state theirs
+    (``episode.controller.released_at``). The test goes to the check log
     like the paper's (estimate, truth, "met" = estimate <= target, acted = stays).
     """
-    params, fleet, log = static.params, episode.fleet, episode.checks
-    tick = t + params.el_lag  # the tick being planned: its dirt has arrived
+    release, released_at = static.controller.release, episode.controller.released_at
+    log = episode.checks
+    tick = t + static.params.el_lag  # the tick being planned: its dirt has arrived
     truth = episode.dirt.counters[REMAINING]
-    if params.release_true:
+    if release.true_estimate:
         estimate = float(truth)
     else:
         estimate = expected_dirt(episode.rates.p, episode.world.t_visit, tick)
-    last = fleet.planners[0].released_at
-    for j in range(1, fleet.planners.shape[0]):
-        last = max(last, fleet.planners[j].released_at)
-    met = estimate <= params.release_target
-    hold = met or t - last < params.release_gap
+    last = released_at[0]
+    for j in range(1, released_at.shape[0]):
+        last = max(last, released_at[j])
+    met = estimate <= release.target
+    hold = met or t - last < release.gap
     if not hold:
-        fleet.planners[i].released_at = t
+        released_at[i] = t
     if log.written[0] < log.records.shape[0]:
         record = log.records[log.written[0]]
         record.tick, record.agent, record.kind = tick, i, kind
