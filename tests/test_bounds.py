@@ -124,6 +124,7 @@ def test_the_base_trips_bound_is_exact_for_a_round_trip_to_one_node():
         assert loose.c_min == pytest.approx(B_CONS / period, rel=1e-12)  # blind to the trip home
 
 
+@pytest.mark.slow  # 4-7 s: the fast tier leaves it to make test
 def test_a_simulated_periodic_round_holds_the_dirt_the_bound_assumes():
     # one robot in the env goes base -> x -> base and rests 3 ticks: x is cleaned every 5
     # ticks, so its mean dirt is P (5 - 1) / 2 = 0.4, and C is 2 moves x B_cons / 5 ticks

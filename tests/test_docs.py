@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 
@@ -13,6 +15,7 @@ def python_blocks(path: Path = README) -> list[str]:
     return re.findall(r"```python\n(.*?)```", path.read_text(encoding="utf-8"), re.S)
 
 
+@pytest.mark.slow  # 4-7 s: the fast tier leaves it to make test
 def test_readme_has_python_examples_and_they_run(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # what the examples write lands here
     blocks = python_blocks()

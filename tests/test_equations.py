@@ -175,6 +175,7 @@ def test_eq1_total_arrivals_mean_and_counters_conserve():
     assert abs(total - n_ticks * g.p.sum()) <= 5 * math.sqrt(n_ticks * (g.p * (1 - g.p)).sum())
 
 
+@pytest.mark.slow  # 4-7 s: the fast tier leaves it to make test
 def test_eq1_per_node_counts_are_binomial_mean_and_variance():
     _, g = build(STAT_MAP, STAT_LEGEND, base_p=0.05)
     rng = np.random.default_rng(4)

@@ -348,6 +348,7 @@ def check_trial(kwargs: dict[str, Any]) -> None:
         assert kwargs.get("record_checks")
 
 
+@pytest.mark.slow  # 4-7 s: the fast tier leaves it to make test
 @settings(max_examples=800, **DETERMINISTIC)
 @given(trial_keywords())
 def test_run_trial_runs_with_dirt_conserved_or_raises_value_or_type_error(kwargs):

@@ -171,6 +171,7 @@ def _small_results() -> dict[str, list[float]]:
 
 
 @pytest.mark.filterwarnings("ignore:strategy='tours' needs about")  # a small fleet on purpose
+@pytest.mark.slow  # 4-7 s: the fast tier leaves it to make test
 def test_pure_python_path_gives_the_same_run_as_the_compiled_core():
     code = (
         "import json, sys\n"
