@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from ccpp_env.checks import (
     MAX_INTEGER,
@@ -54,6 +54,9 @@ BNPS_UPDATES = ("every", "fallback")
 CHARGE_AT = ("home", "nearest")
 #: The rules that give each robot its home base (besides a tuple of base numbers).
 HOME_RULES = ("round_robin", "first")
+
+#: A controller's options class (``Unit.options``).
+_Options = TypeVar("_Options")
 
 #: The battery fields that take one value for the fleet or one per robot.
 BATTERY_FIELDS = ("b_max", "b_cons", "k_charge")
@@ -175,11 +178,6 @@ class ModelConfig:
     """What PGS (alone, in BNPS's fallback and in AMTDS) ranks by: ``p``, EL = P_v (t - t_visit)
     (the paper), or ``sqrt_p``, sqrt(P_v) (t - t_visit): greedy on it visits nodes at rates
     proportional to sqrt(P_v), the energy bound's allocation (``docs/bounds.md``)."""
-    tours_margin: float = 0.1
-    """``tours``: the walks' periods aim at a mean dirt of (1 - tours_margin) D_req."""
-    tours_reserve: float = 30.0
-    """``tours``: moves of battery a crew keeps beyond its trip home when a relief is sent (at
-    most a tenth of a full battery's moves)."""
     home_bases: str | tuple[int, ...] = "round_robin"
     """On a map of several bases (``B`` cells, numbered row-major from 0), each robot's home:
     ``round_robin`` (robot i at base i mod k), ``first`` (all at base 0), or one base number
@@ -208,6 +206,10 @@ class ModelConfig:
     rate_prior_ticks: float = 1000.0
     """``known_p=False``: kappa, how many ticks of watching a node the prior (the fleet's
     mean rate) weighs as; 0 gives each node its own rate F_v / t_visit^v."""
+    controller_options: tuple[tuple[str, Any], ...] = ()
+    """The options controllers declare (``Unit.options``, each named after its controller)
+    that differ from their defaults, as sorted (name, value) pairs; ``from_options``,
+    ``run_trial`` and the env take them by name, ``options_of`` gives a controller's back."""
 
     def __post_init__(self) -> None:
         normalize_numbers(self)  # np.float32(2700) is 2700.0, np.int64(3) is 3
@@ -224,13 +226,7 @@ class ModelConfig:
         for name in ("bnps_alpha", "epsilon", "q_alpha", "k_return"):
             check_number(name, getattr(self, name), minimum=0, maximum=1)
         check_number("release_margin", self.release_margin, minimum=0, maximum=1)
-        check_number("tours_margin", self.tours_margin, minimum=0, maximum=1)
-        if self.tours_margin >= 1:
-            raise ValueError(
-                f"tours_margin={self.tours_margin!r} is not valid; it must be below 1 (the "
-                "walks would aim at no dirt)"
-            )
-        check_number("tours_reserve", self.tours_reserve, minimum=0)
+        self._check_controller_options()
         registry.check_regime(self.strategy, self.regime)
         check_number("q_init", self.q_init)
         if self.d_req is not None:
@@ -366,17 +362,51 @@ class ModelConfig:
         """Whether the run needs a D_req (its regime or its controller plans from it)."""
         return self.regime != "usual" or registry.unit_named(self.strategy).needs_requirement
 
+    def _check_controller_options(self) -> None:
+        """Each controller option validated by its controller's options class; defaults out."""
+        given = self.controller_options
+        try:
+            pairs = [(name, plain_number(value)) for name, value in dict(given).items()]
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"controller_options={given!r} is not valid; give (name, value) pairs"
+            ) from None
+        unknown = sorted(name for name, _ in pairs if name not in registry.OPTION_OWNERS)
+        if unknown:
+            raise TypeError(
+                f"unknown model option(s) {', '.join(unknown)}; controllers' options: "
+                f"{', '.join(registry.OPTION_OWNERS)}"
+            )
+        kept = []
+        for unit in {registry.OPTION_OWNERS[name] for name, _ in pairs}:
+            assert unit.options is not None
+            own = {name: value for name, value in pairs if registry.OPTION_OWNERS[name] is unit}
+            defaults = unit.options()  # a bad value raises its options class's error:
+            unit.options(**own)
+            kept += [(k, v) for k, v in own.items() if v != getattr(defaults, k)]
+        object.__setattr__(self, "controller_options", tuple(sorted(kept)))
+
+    def options_of(self, options: type[_Options]) -> _Options:
+        """The options of a controller (its ``Unit.options`` class) in this config."""
+        names = {f.name for f in dataclasses.fields(options)}  # type: ignore[arg-type]
+        return options(**{k: v for k, v in self.controller_options if k in names})
+
     @classmethod
     def from_options(cls, **options: Any) -> ModelConfig:
-        """Build a config from keyword options; an unknown keyword raises ``TypeError``."""
-        fields = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(options) - fields)
+        """Build a config from keyword options (``MODEL_OPTIONS``), controllers' by name.
+
+        Raises:
+            TypeError: for an unknown keyword.
+        """
+        unknown = sorted(set(options) - set(MODEL_OPTIONS))
         if unknown:
             raise TypeError(
                 f"unknown model option(s) {', '.join(unknown)}; valid options: "
-                f"{', '.join(sorted(fields))}"
+                f"{', '.join(sorted(MODEL_OPTIONS))}"
             )
-        return cls(**options)
+        own = {k: v for k, v in options.items() if k in registry.OPTION_OWNERS}
+        fields = {k: v for k, v in options.items() if k not in own}
+        return cls(**fields, controller_options=tuple(own.items()))
 
     def plan_params(self, d_req: float | None) -> PlanParams:
         """The planners' scalar parameters, with ``d_req`` the requirement in force."""
@@ -422,3 +452,11 @@ class ModelConfig:
             rate_prior_ticks=float(self.rate_prior_ticks),
             pgs_sqrt=self.pgs_weight == "sqrt_p",
         )
+
+
+#: Every keyword of ``ModelConfig.from_options``: its fields (but the pairs of
+#: ``controller_options``) and every controller's options by name (``Unit.options``).
+MODEL_OPTIONS: tuple[str, ...] = (
+    *(f.name for f in dataclasses.fields(ModelConfig) if f.name != "controller_options"),
+    *registry.OPTION_OWNERS,
+)

@@ -163,10 +163,10 @@ def test_the_page_lists_every_controller_with_its_names():
 @pytest.mark.parametrize("module", registry.MODULES)
 def test_a_controller_is_named_in_its_module_and_the_registry_only(module):
     """A controller's strategy names appear in no library file but its own and the registry
-    (the docs and the tests aside); ``tours``'s two options are fields of ModelConfig."""
+    (the docs and the tests aside); its options too are its own (``Unit.options``)."""
     unit = registry.CONTROLLERS[registry.MODULES.index(module)]
     own = (f"ccpp_env/controllers/{module}.py", f"ccpp_env/controllers/{module}/")
-    allowed = {"ccpp_env/controllers/registry.py", *KNOWN_NAMING.get(module, ())}
+    allowed = {"ccpp_env/controllers/registry.py"}
     for name in unit.names if module != "scripted" else ():  # the paper's names are everywhere
         pattern = re.compile(rf"(?<![\w-]){re.escape(name)}(?![\w-])")
         naming = {
@@ -174,10 +174,6 @@ def test_a_controller_is_named_in_its_module_and_the_registry_only(module):
             if not path.startswith(own) and pattern.search((REPO / path).read_text())
         }  # fmt: skip
         assert naming <= allowed, f"{name!r} named in {sorted(naming - allowed)}"
-
-
-#: Files that name a controller besides its module and the registry, and why.
-KNOWN_NAMING = {"tours": ("ccpp_env/config.py",)}  # its options tours_margin, tours_reserve
 
 
 def test_the_face_is_light_and_a_trial_loads_no_pettingzoo(compiled_core):

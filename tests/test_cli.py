@@ -16,7 +16,7 @@ import pytest
 
 import ccpp_env
 from ccpp_env.cli import command as cli
-from ccpp_env.config import ModelConfig
+from ccpp_env.config import MODEL_OPTIONS, ModelConfig
 from ccpp_env.controllers import registry
 from ccpp_env.sweep import ResultStore
 from ccpp_env.sweep.report import summarize
@@ -46,13 +46,18 @@ def run_parser():
 
 
 def field_docstrings():
-    """Field -> docstring, read independently of the CLI from the source of ModelConfig."""
-    body = ast.parse(inspect.getsource(ModelConfig)).body[0].body
-    return {
-        a.target.id: b.value.value
-        for a, b in zip(body, body[1:], strict=False)
-        if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr)
-    }
+    """Field -> docstring, read independently of the CLI from the source of ModelConfig and
+    of every controller's options."""
+    owners = [ModelConfig, *(u.options for u in registry.CONTROLLERS if u.options)]
+    docs = {}
+    for owner in owners:
+        body = ast.parse(inspect.getsource(owner)).body[0].body
+        docs.update({
+            a.target.id: b.value.value
+            for a, b in zip(body, body[1:], strict=False)
+            if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr)
+        })  # fmt: skip
+    return docs
 
 
 def test_run_prints_the_summary(capsys):
@@ -111,7 +116,11 @@ def test_map_options_reach_the_layout(capsys):
 def test_every_model_field_has_an_option_with_its_docstring_and_default(capsys):
     actions = {a.dest: a for a in run_parser()._actions}
     docs = field_docstrings()
-    for field in dataclasses.fields(ModelConfig):
+    owners = [ModelConfig, *dict.fromkeys(u.options for u in registry.OPTION_OWNERS.values())]
+    fields = [f for owner in owners for f in dataclasses.fields(owner)]
+    fields = [f for f in fields if f.name != "controller_options"]  # given by their names
+    assert {f.name for f in fields} == set(MODEL_OPTIONS) and "tours_margin" in MODEL_OPTIONS
+    for field in fields:
         action = actions[field.name]
         flag = "--" + field.name.replace("_", "-")
         assert flag in action.option_strings
@@ -124,7 +133,7 @@ def test_every_model_field_has_an_option_with_its_docstring_and_default(capsys):
     assert "--no-update-on-forced" in actions["update_on_forced"].option_strings
     assert cli.main(["run", "--help"]) == 0
     out = capsys.readouterr().out
-    assert all(f"--{f.name.replace('_', '-')}" in out for f in dataclasses.fields(ModelConfig))
+    assert all(f"--{f.name.replace('_', '-')}" in out for f in fields)
 
 
 def test_options_are_typed_from_the_fields():

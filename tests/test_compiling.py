@@ -42,7 +42,9 @@ def test_the_cache_key_covers_the_compiled_code_only():
     root = jit._ROOT
     sources = {path.relative_to(root).as_posix() for path in jit.kernel_sources()}
     assert "controllers/tick.py" in sources and "envs/copies.py" in sources
-    assert not [s for s in sources if s.startswith(("cli/", "sweep/")) or "/" not in s]
+    assert not [s for s in sources if s.startswith(("cli/", "sweep/"))]
+    # of the package's top modules only the argument checks a controller's options use
+    assert {s for s in sources if "/" not in s} == {"checks.py"}
     if "NUMBA_CACHE_DIR" not in os.environ:  # a user's own folder wins
         assert jit.numba.config.CACHE_DIR.endswith(f"numba-{jit.kernel_digest()}")
 

@@ -24,6 +24,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import ccpp_env
+from ccpp_env import config as config_module
 from ccpp_env.config import CHOICES, REGIMES, STRATEGIES, ModelConfig
 from ccpp_env.core.dirt import ARRIVED, REMAINING, VACUUMED
 from ccpp_env.envs.config import ENV_FIELDS, EnvConfig
@@ -263,11 +264,13 @@ MODEL_OPTIONS: dict[str, st.SearchStrategy[Any]] = {
     "join_schedule": st.lists(st.tuples(ints(0, 3), ints(1, 300)), max_size=2),
 }
 _MODEL_FIELDS = {f.name: f for f in dataclasses.fields(ModelConfig)}
+assert set(config_module.MODEL_OPTIONS) - set(_MODEL_FIELDS) <= set(MODEL_OPTIONS)  # drawn
 # Any other option: its choices, or its default (each may still be spoilt by junk).
 MODEL_OPTIONS = {
-    name: MODEL_OPTIONS.get(name, choices(name) if name in CHOICES else st.just(field.default))
-    for name, field in _MODEL_FIELDS.items()
-}
+    name: MODEL_OPTIONS[name] if name in MODEL_OPTIONS
+    else choices(name) if name in CHOICES else st.just(_MODEL_FIELDS[name].default)
+    for name in config_module.MODEL_OPTIONS
+}  # fmt: skip
 
 #: Valid values of ``run_trial``'s own keywords.
 TRIAL_OPTIONS: dict[str, st.SearchStrategy[Any]] = {

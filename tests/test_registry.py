@@ -131,3 +131,21 @@ def test_a_run_without_a_requirement_is_refused_once_for_every_caller(
         build_static(graph, config, None, action_mode=action_mode)
     with pytest.raises(ValueError, match=f"{refused} needs a requirement: pass d_req="):
         Simulation(grid, config, seed=0, capacity=1)
+
+
+def test_a_controllers_options_are_its_own_and_model_options_by_name():
+    tours = registry.unit_named("tours")
+    config = ModelConfig.from_options(strategy="tours", tours_margin=np.float64(0.2))
+    assert config.controller_options == (("tours_margin", 0.2),)  # a plain float, sorted
+    assert config.options_of(tours.options) == tours.options(tours_margin=0.2)
+    assert ModelConfig.from_options(tours_margin=0.1, tours_reserve=30.0) == ModelConfig()
+    assert ModelConfig().options_of(tours.options) == tours.options()  # the defaults
+    for name, unit in registry.OPTION_OWNERS.items():  # named after their controller
+        assert any(name.startswith(f"{own}_") for own in unit.names), name
+        assert name not in {f.name for f in dataclasses.fields(ModelConfig)}
+    with pytest.raises(TypeError, match="unknown model option.s. tours_speed"):
+        ModelConfig(controller_options=(("tours_speed", 2.0),))
+    with pytest.raises(TypeError, match="unknown model option.s. tours_speed"):
+        ModelConfig.from_options(tours_speed=2.0)
+    with pytest.raises(ValueError, match="tours_reserve=-1"):
+        ModelConfig.from_options(tours_reserve=-1)

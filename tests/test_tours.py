@@ -33,8 +33,8 @@ def test_the_corridor_plan_is_the_hand_computed_one():
     # x1 is nearest the base, so the walk is x1 x2 x3 x2 (L = 4, back to x1 from x2).
     # W = 3 P / 2 = 0.1875, and one walk takes all the dirt: W (T - 1) = D_target, so
     # T = 1 + 1.3125 / 0.1875 = 8 ticks, the cursor moves L / T = 0.5 nodes per tick.
-    sim = Simulation(corridor(), ModelConfig(strategy="tours", n_agents=3, tours_margin=0.0),
-                     0, capacity=10)  # fmt: skip
+    config = ModelConfig.from_options(strategy="tours", n_agents=3, tours_margin=0.0)
+    sim = Simulation(corridor(), config, 0, capacity=10)
     plan = plan_tours(sim.static.graph, 1.3125, 0.0)
     x1, x2, x3 = 1, 2, 3
     assert plan.tiers == ((0.125,),) and plan.lengths == (4,) and plan.slots == (1,)
@@ -46,7 +46,9 @@ def test_the_corridor_plan_is_the_hand_computed_one():
 
 def test_a_huge_requirement_plans_the_longest_period():
     # D_req = 1e308 gave T = inf: a cursor of speed 0, and robots_needed divided by it
-    sim = Simulation(corridor(1e308), ModelConfig(strategy="tours", n_agents=1), 0, capacity=1)
+    sim = Simulation(
+        corridor(1e308), ModelConfig.from_options(strategy="tours", n_agents=1), 0, capacity=1
+    )
     plan = plan_tours(sim.static.graph, 1e308, 0.0)
     assert MAX_PERIOD == 2.0**61
     assert plan.periods == (MAX_PERIOD,) and plan.slots == (1,) and plan.robots_needed == 1
@@ -60,7 +62,7 @@ def test_the_corridor_schedule_tick_by_tick():
     # At tick 1 the slot has no crew: robot 0 (the fullest, lowest index) is sent to the
     # first cursor node it reaches in time, x2 at tick 3 (2 moves in ticks 1-3), waits
     # there, takes the slot at tick 4 and follows the cursor. The others stay at the base.
-    config = ModelConfig(strategy="tours", n_agents=3, tours_margin=0.0, b_max=300.0)
+    config = ModelConfig.from_options(strategy="tours", n_agents=3, tours_margin=0.0, b_max=300.0)
     sim = Simulation(corridor(), config, seed=0, capacity=10)
     routes = sim.static.controller._replace(walk_speed=np.array([0.5]))  # exactly 8 ticks
     sim.static = sim.static._replace(controller=routes)
@@ -81,7 +83,7 @@ def test_a_crew_is_relieved_before_its_battery_runs_out(walled_map):
     # Batteries of 30 moves on the walled map: crews change often. Every tick each robot
     # can still reach the base, a crew stands on its cursor, and slots are crewed nearly
     # always once the fleet is out (16 robots: the plan asks for 11, see robots_needed).
-    config = ModelConfig(strategy="tours", n_agents=16, b_max=90.0, tours_reserve=2.0)
+    config = ModelConfig.from_options(strategy="tours", n_agents=16, b_max=90.0, tours_reserve=2.0)
     sim = Simulation(walled_map, config, seed=2, capacity=1000)
     graph, routes, crews = sim.static.graph, sim.static.controller, sim.episode.controller
     crewed, handovers, previous = 0, 0, crews.crew.copy()
@@ -106,7 +108,7 @@ def test_the_planner_reads_no_dirt(walled_map):
     # The routes and the crews use the map, P_v and the batteries: a floor the robots never
     # see (no dirt at all, or far too much) changes nothing they do.
     def run(tamper: bool) -> np.ndarray:
-        config = ModelConfig(strategy="tours", n_agents=4, b_max=90.0)
+        config = ModelConfig.from_options(strategy="tours", n_agents=4, b_max=90.0)
         sim = Simulation(walled_map, config, seed=5, capacity=100)
         sim.run(1500)
         if tamper:
@@ -149,7 +151,9 @@ def test_the_mean_dirt_stays_below_the_plan_on_a_small_map(walled_map):
     plan = plan_tours(graph, 2.0, 0.1, battery=(900.0, 3.0, 1.0))
     means = []
     for seed in range(20):
-        config = ModelConfig(strategy="tours", n_agents=plan.robots_needed + 1, b_max=900.0)
+        config = ModelConfig.from_options(
+            strategy="tours", n_agents=plan.robots_needed + 1, b_max=900.0
+        )
         sim = Simulation(walled_map, config, seed=seed, capacity=1000)
         sim.run(20_000)
         means.append(sim.episode.metrics.D[20:200].mean())  # after a burn-in of 2,000 ticks
@@ -169,7 +173,7 @@ def test_the_mean_dirt_stays_below_the_plan_on_a_small_map(walled_map):
 )
 def test_bad_planner_options_name_the_parameter(options, match):
     with pytest.raises(ValueError, match=match):
-        ModelConfig(strategy="tours", **options)
+        ModelConfig.from_options(strategy="tours", **options)
 
 
 def test_the_planner_needs_a_requirement():
@@ -178,7 +182,7 @@ def test_the_planner_needs_a_requirement():
 
 
 def _crewed_run(walled_map, tamper: bool) -> tuple[np.ndarray, int]:
-    config = ModelConfig(strategy="tours", n_agents=16, b_max=90.0, tours_reserve=2.0)
+    config = ModelConfig.from_options(strategy="tours", n_agents=16, b_max=90.0, tours_reserve=2.0)
     sim = Simulation(walled_map, config, seed=3, capacity=1000)
     routes, crews, agents = sim.static.controller, sim.episode.controller, sim.episode.world.agents
     checked, extra, raised = 0, 1000.0, np.zeros(config.n_agents, dtype=bool)
@@ -221,7 +225,9 @@ def test_the_planner_scores_through_evaluate_as_in_run_trial():
     # The env's paper reward summed over the robots: 1 per piece of dirt vacuumed, 0.01 per
     # unit of energy, and each robot 1 per unit of D_t / D_req - 1 above the requirement, over
     # the ticks after the warm-up.
-    sim = Simulation(ccpp_env.get_map("d"), ModelConfig(strategy="tours"), 3, capacity=300)
+    sim = Simulation(
+        ccpp_env.get_map("d"), ModelConfig.from_options(strategy="tours"), 3, capacity=300
+    )
     sim.run(2_000)
     vacuumed, excess = sim.episode.dirt.counters[1], 0.0
     for _ in range(18_000):

@@ -17,6 +17,7 @@ from typing import Any
 
 from ccpp_env.cli.args import FALSE_WORDS, TRUE_WORDS, field_docs
 from ccpp_env.config import CHOICES, ModelConfig
+from ccpp_env.controllers import registry
 from ccpp_env.maps import MapSpec, map_spec
 
 #: Extra spellings of model options (``--agents`` as in ``run_trial(n_agents=...)``).
@@ -83,16 +84,27 @@ class OptionSpec:
 
 @functools.cache
 def model_option_specs() -> tuple[OptionSpec, ...]:
-    """One :class:`OptionSpec` per ModelConfig field, read from the dataclass and its source.
+    """One :class:`OptionSpec` per model option, read from the dataclasses and their source.
+
+    ModelConfig's fields, then each controller's options (``Unit.options``).
 
     Docstrings are the string literals after each field; the choices of a ``str`` field are
     ``ccpp_env.config.CHOICES``.
     """
-    docs = field_docs(ModelConfig)
-    choices = CHOICES
-    hints = typing.get_type_hints(ModelConfig)
+    owners = [ModelConfig, *dict.fromkeys(u.options for u in registry.OPTION_OWNERS.values())]
     specs = []
-    for field in dataclasses.fields(ModelConfig):
+    for owner in owners:  # ModelConfig's fields, then each controller's options
+        specs += _option_specs(owner)
+    return tuple(spec for spec in specs if spec.name != "controller_options")
+
+
+def _option_specs(owner: Any) -> list[OptionSpec]:
+    """The specs of the fields of a dataclass of options."""
+    docs = field_docs(owner)
+    choices = CHOICES
+    hints = typing.get_type_hints(owner)
+    specs = []
+    for field in dataclasses.fields(owner):
         kind, optional = hints[field.name], False
         if isinstance(kind, types.UnionType) or typing.get_origin(kind) is typing.Union:
             args = [a for a in typing.get_args(kind) if a is not type(None)]
@@ -101,7 +113,7 @@ def model_option_specs() -> tuple[OptionSpec, ...]:
         specs.append(
             OptionSpec(field.name, kind, optional, choices.get(field.name, ()), field.default, doc)
         )
-    return tuple(specs)
+    return specs
 
 
 def add_model_options(parser: argparse.ArgumentParser) -> None:

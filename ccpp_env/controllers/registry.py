@@ -9,6 +9,7 @@ only, and a run compiles no controller it does not play.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from typing import TYPE_CHECKING, Any
 
@@ -47,6 +48,16 @@ ACTION_MODES: tuple[str, ...] = tuple(_BY_MODE)
 _BY_CONSTANTS: dict[type, Unit] = {unit.constants: unit for unit in CONTROLLERS}
 if len(_BY_CONSTANTS) < len(CONTROLLERS):
     raise TypeError("two controllers declare one constants class: the dispatch needs one each")
+
+
+#: Each controller option (a field of a ``Unit.options``) and the unit that declares it.
+OPTION_OWNERS: dict[str, Unit] = {
+    field.name: unit
+    for unit in CONTROLLERS if unit.options is not None
+    for field in dataclasses.fields(unit.options)
+}  # fmt: skip
+if len(OPTION_OWNERS) < sum(len(dataclasses.fields(u.options)) for u in CONTROLLERS if u.options):
+    raise TypeError("two controllers declare an option of one name: name options after them")
 
 
 jit.COMPILE_SECONDS.update(

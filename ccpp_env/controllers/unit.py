@@ -78,6 +78,12 @@ class Unit:
             start): its state is ``init``'s, the robots are where that fleet left them.
         compile_seconds: about how long the tick loop with its plan takes to compile from an
             empty cache on 2 cores (``benchmarks/compile_time.py``), for the compile's notice.
+        options: its own options: a frozen dataclass whose fields are named after the
+            controller (``tours_margin``), each with a default and a docstring, validated on
+            construction. They are model options like ModelConfig's fields (``run_trial``,
+            the env, tasks, sweeps and ``ccpp run --tours-margin`` take them by name);
+            ``ModelConfig.controller_options`` holds the values given, and
+            ``config.options_of(options)`` gives them back as the dataclass.
     """
 
     names: tuple[str, ...]
@@ -98,6 +104,7 @@ class Unit:
     every_tick: bool = False
     adopt: Callable[[Static, Episode], None] = field(default=_keep)
     compile_seconds: int = 30
+    options: type | None = None
 
     @property
     def label(self) -> str:

@@ -42,7 +42,7 @@ from numba.core.registry import CPUDispatcher
 #: under ``ccpp_env/``). ``tests/test_architecture.py`` checks that every module defining a
 #: compiled function is here, and that these modules import no other module of the package.
 KERNEL_PACKAGES = ("core", "planning", "controllers")
-KERNEL_MODULES = ("envs/copies.py", "envs/observations.py")
+KERNEL_MODULES = ("envs/copies.py", "envs/observations.py", "checks.py")
 
 _ROOT = Path(__file__).resolve().parents[1]
 

@@ -19,7 +19,7 @@ from ccpp_env.checks import (
     check_number,
     normalize_numbers,
 )
-from ccpp_env.config import PAPER_STRATEGIES, ModelConfig
+from ccpp_env.config import MODEL_OPTIONS, PAPER_STRATEGIES
 from ccpp_env.controllers.registry import ACTION_MODES, unit_for_mode
 from ccpp_env.maps.spec import MAP_ARGUMENTS
 
@@ -110,7 +110,8 @@ class EnvConfig:
 
 
 ENV_FIELDS = tuple(f.name for f in dataclasses.fields(EnvConfig))
-MODEL_FIELDS = tuple(f.name for f in dataclasses.fields(ModelConfig))
+#: The model's keywords of ``parallel_env``: ModelConfig's options (``MODEL_OPTIONS``).
+MODEL_FIELDS = MODEL_OPTIONS
 
 
 def split_env_arguments(

@@ -2,15 +2,17 @@
 
 Periodic walks at the visit-rate bound's rates (``routes.py``: the walks, their periods and
 slots, fixed before the run), swept by crews that reliefs take over at meeting nodes
-(``crews.py``: the tick). Its options are ``ModelConfig.tours_margin`` and
-``ModelConfig.tours_reserve``.
+(``crews.py``: the tick). Its options are ``ToursOptions``: ``tours_margin`` and
+``tours_reserve``, model options by name.
 """
 
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ccpp_env.checks import check_number, normalize_numbers
 from ccpp_env.controllers.tours.crews import adopt_fleet, plan_crews
 from ccpp_env.controllers.tours.routes import Crews, Routes, init_crews, plan_tours
 from ccpp_env.controllers.unit import Unit
@@ -20,6 +22,27 @@ if TYPE_CHECKING:
     from ccpp_env.config import ModelConfig
     from ccpp_env.core.graph import Graph
     from ccpp_env.planning.episode import Episode, Static
+
+
+@dataclass(frozen=True)
+class ToursOptions:
+    """The options of ``tours`` (``Unit.options``), validated on construction."""
+
+    tours_margin: float = 0.1
+    """``tours``: the walks' periods aim at a mean dirt of (1 - tours_margin) D_req."""
+    tours_reserve: float = 30.0
+    """``tours``: moves of battery a crew keeps beyond its trip home when a relief is sent (at
+    most a tenth of a full battery's moves)."""
+
+    def __post_init__(self) -> None:
+        normalize_numbers(self)
+        check_number("tours_margin", self.tours_margin, minimum=0, maximum=1)
+        if self.tours_margin >= 1:
+            raise ValueError(
+                f"tours_margin={self.tours_margin!r} is not valid; it must be below 1 (the "
+                "walks would aim at no dirt)"
+            )
+        check_number("tours_reserve", self.tours_reserve, minimum=0)
 
 
 def check(graph: Graph, config: ModelConfig, d_req: float | None) -> None:
@@ -50,7 +73,8 @@ def build(graph: Graph, config: ModelConfig, d_req: float | None) -> Routes:
     """The routes at the bound's rates for D_req; a warning if the fleet is too small."""
     assert d_req is not None  # ``check`` refused a run without one
     battery = config.robot_batteries()[0]
-    plan = plan_tours(graph, d_req, config.tours_margin, config.tours_reserve, battery)
+    options = config.options_of(ToursOptions)
+    plan = plan_tours(graph, d_req, options.tours_margin, options.tours_reserve, battery)
     if plan.robots_needed > config.n_agents:
         warnings.warn(
             f"strategy='tours' needs about {plan.robots_needed} robots to keep its "
@@ -86,4 +110,5 @@ UNIT = Unit(
     needs_requirement=True,
     adopt=adopt,
     compile_seconds=15,
+    options=ToursOptions,
 )
