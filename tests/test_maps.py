@@ -413,7 +413,16 @@ def test_a_map_spec_is_the_one_description_of_a_map_and_plays_what_it_says():
             "a MapSpec holds its own",
         ),
         (lambda s: s.map_spec(legend=[("k", 0.1)]), TypeError, r"legend=\[\('k', 0.1\)\]"),
-        (lambda s: s.resolve_map(ccpp_env.get_map("b"), legend={}), ValueError, "GridMap"),
+        (
+            lambda s: s.resolve_map(ccpp_env.get_map("b"), legend={}),
+            ValueError,
+            "legend applies to map_str, not to a GridMap",
+        ),
+        (
+            lambda s: s.resolve_map(ccpp_env.get_map("b"), map_options={"share": 0.5}),
+            ValueError,
+            "map_options apply to the paper maps, not to a GridMap",
+        ),
     ],
 )
 def test_a_bad_map_spec_is_refused_on_construction_naming_the_argument(make, error, match):

@@ -198,8 +198,10 @@ def resolve_map(
     if isinstance(map_name, GridMap):
         if map_str is not None:
             raise ValueError(f"map_name={map_name!r} and map_str were both given; give one")
-        if map_options or legend is not None:
-            raise ValueError("map_options and legend describe a map; a GridMap is one already")
+        if legend is not None:
+            raise ValueError("legend applies to map_str, not to a GridMap")
+        if map_options:
+            raise ValueError("map_options apply to the paper maps, not to a GridMap")
         return map_name
     return map_spec(map_name, map_str, map_options, legend).grid_map()
 
