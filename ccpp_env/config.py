@@ -391,6 +391,18 @@ class ModelConfig:
         names = {f.name for f in dataclasses.fields(options)}  # type: ignore[arg-type]
         return options(**{k: v for k, v in self.controller_options if k in names})
 
+    def as_options(self) -> dict[str, Any]:
+        """Every model option by name (``MODEL_OPTIONS``), controllers' with their defaults.
+
+        ``from_options(**config.as_options())`` is ``config`` again.
+        """
+        options = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        del options["controller_options"]
+        for unit in dict.fromkeys(registry.OPTION_OWNERS.values()):
+            assert unit.options is not None
+            options.update(dataclasses.asdict(self.options_of(unit.options)))
+        return options
+
     @classmethod
     def from_options(cls, **options: Any) -> ModelConfig:
         """Build a config from keyword options (``MODEL_OPTIONS``), controllers' by name.

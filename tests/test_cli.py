@@ -75,7 +75,7 @@ def test_json_matches_run_trial_exactly(capsys):
     assert data["saving"] == result.saving and data["c_reference"] == 5 * 3 / 4
     assert data["dirt_arrived"] == result.dirt_arrived
     assert data["selections"] == dict(result.selections)
-    assert data["config"] == json.loads(json.dumps(dataclasses.asdict(result.config)))
+    assert data["config"] == json.loads(json.dumps(result.config.as_options()))
     assert (data["map"], data["ticks"], data["seed"], data["d_req"]) == ("b", 500, 3, 600.0)
 
 

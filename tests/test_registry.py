@@ -140,6 +140,8 @@ def test_a_controllers_options_are_its_own_and_model_options_by_name():
     assert config.options_of(tours.options) == tours.options(tours_margin=0.2)
     assert ModelConfig.from_options(tours_margin=0.1, tours_reserve=30.0) == ModelConfig()
     assert ModelConfig().options_of(tours.options) == tours.options()  # the defaults
+    assert ModelConfig.from_options(**config.as_options()) == config  # every option by name
+    assert config.as_options()["tours_reserve"] == 30.0
     for name, unit in registry.OPTION_OWNERS.items():  # named after their controller
         assert any(name.startswith(f"{own}_") for own in unit.names), name
         assert name not in {f.name for f in dataclasses.fields(ModelConfig)}

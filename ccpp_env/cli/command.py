@@ -15,7 +15,6 @@ as ``ccpp: error: <message>`` on stderr with exit code 2, as argparse's own erro
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import sqlite3
@@ -117,7 +116,7 @@ def run_command(args: argparse.Namespace) -> int:
         "selections": dict(result.selections),
         "actions": dict(result.actions),
         "seconds": result.seconds,
-        "config": dataclasses.asdict(result.config),
+        "config": result.config.as_options(),
     }
     print(json.dumps(scalars, indent=2))
     return 0

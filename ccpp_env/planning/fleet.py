@@ -128,8 +128,8 @@ class Control(NamedTuple):
     """What goes into and comes out of the planning of a tick, per agent.
 
     Attributes:
-        choices: (n,) int64 this step's input: the robots' ``Action`` (``Controller.MOVES``)
-            or ``Choice`` (``Controller.EXTERNAL``; ``NO_CHOICE`` where none is given yet).
+        choices: (n,) int64 this step's input: the robots' actions in the env's action mode
+            (its unit's ``actions``; ``NO_CHOICE`` where none is given yet).
         presets: (n,) int64 a target the next strategy choice takes instead of choosing one
             (-1: none), for callers that choose it first to test Wait on it.
         planned: (n,) bool whether the agent is planned for the open tick.
