@@ -7,6 +7,8 @@ import copy
 import logging
 import os
 import pickle
+import subprocess
+import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -188,3 +190,28 @@ def test_the_decorators_count_references_as_they_say():
         compiled = getattr(__import__(module_name(path), fromlist=[name]), name)
         assert compiled.targetoptions.get("_nrt", True) is counted, f"{path}: {name}"
     assert REGISTRY_INLINED.get("_nrt") is False  # the controllers' plans count nothing
+
+
+def test_a_process_with_a_warm_cache_compiles_nothing_to_make_and_step_envs(compiled_core):
+    # numba compiles a typed list's own methods, called from Python, in every process; the
+    # env makes and changes its lists through cached functions instead
+    code = (
+        "from numba.core import event\n"
+        "import ccpp_env\n"
+        "from ccpp_env.vector import CCPPVecEnv\n"
+        "compiled = []\n"
+        "class Listener(event.Listener):\n"
+        "    def on_start(self, ev): pass\n"
+        "    def on_end(self, ev): compiled.append(ev.data['dispatcher'].py_func.__qualname__)\n"
+        "event.register('numba:compile', Listener())\n"
+        "for mode in ('move', 'strategy'):\n"
+        "    env = ccpp_env.parallel_env(map_name='d', n_agents=3, action_mode=mode)\n"
+        "    env.reset(seed=0)\n"
+        "    env.step({a: 0 for a in env.agents})\n"
+        "vec = CCPPVecEnv(2, map_name='d', n_agents=3, action_mode='move', max_cycles=2)\n"
+        "vec.reset()\n"
+        "for _ in range(3):\n"
+        "    vec.step(vec.action_masks().argmax(axis=1))\n"
+        "assert not compiled, compiled\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ})

@@ -36,6 +36,10 @@ def _env(mode: str) -> None:
             for agent in env.agents
         }
         observations, *_ = env.step(actions)
+    from ccpp_env.envs.copies import CopyBatch
+
+    batch = CopyBatch(env.static, [env.copy, env.copy])  # the vector env's lists of copies
+    batch.replace(1, env.copy)
 
 
 def steps() -> list[tuple[str, Callable[[], None]]]:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from enum import IntEnum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba.typed import List
@@ -243,13 +243,15 @@ class CopyBatch:
     """
 
     def __init__(self, static: EnvStatic, copies: Sequence[EnvCopy]) -> None:
-        self._statics = List([static])
-        self._copies = List(copies)
+        self._statics = _list_of(static)
+        self._copies = _list_of(copies[0])
+        for copy in copies[1:]:
+            _append(self._copies, copy)
         self._played = np.zeros(len(copies), dtype=np.int64)
 
     def replace(self, k: int, copy: EnvCopy) -> None:
         """Take in copy k's new episode."""
-        self._copies[k] = copy
+        _set(self._copies, k, copy)
 
     def start(self, k: int) -> None:
         """Bring copy k from tick 0 to its first observation."""
@@ -263,6 +265,29 @@ class CopyBatch:
         """
         run_copies(self._statics, self._copies, actions, self._played, _STEP, -1)
         return self._played
+
+
+# The typed lists are made and changed in compiled, cached functions: numba compiles a
+# typed list's own methods, called from Python, afresh in every process (about 2 s for the
+# env's two item types, when a process makes its first env).
+
+
+@allocating_entry
+def _list_of(item: Any) -> Any:
+    """A typed list holding ``item``."""
+    items = List()
+    items.append(item)
+    return items
+
+
+@allocating_entry
+def _append(items: Any, item: Any) -> None:
+    items.append(item)
+
+
+@allocating_entry
+def _set(items: Any, k: int, item: Any) -> None:
+    items[k] = item
 
 
 #: The actions of a call that takes none (every call passes the same array type).

@@ -163,15 +163,17 @@ def observe(
         row[Scalar.REQUIREMENT] = _squash(m * ev / d_req)  # 0 without a requirement (d_req = inf)
         u_s, u_l = past_rates(fleet.recent[i], planner.recent_count, t_s, fleet.recent.shape[1])
         row[Scalar.IMPORTANCE] = importance(u_s, 0.0, u_l)
-        if i > 0:
-            row[coarse:] = out[0, coarse:]
+        if i > 0:  # loops, not slice copies: those compile a shape check's error message
+            for k in range(coarse, row.shape[0]):
+                row[k] = out[0, k]
         twin = -1  # a robot before i on the same node sees the same window (most share the base)
         for j in range(i):
             if world.agents[j].position == pos:
                 twin = j
                 break
         if twin >= 0:
-            row[window:coarse] = out[twin, window:coarse]
+            for k in range(window, coarse):
+                row[k] = out[twin, k]
             continue
         k = window
         for dr in range(-radius, radius + 1):
