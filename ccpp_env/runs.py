@@ -15,9 +15,9 @@ import json
 from dataclasses import dataclass, field
 from typing import Any
 
-from ccpp_env.checks import check_choice, check_int
+from ccpp_env.checks import check_int
 from ccpp_env.config import ModelConfig
-from ccpp_env.maps import MAP_NAMES, MapSpec
+from ccpp_env.maps import MapSpec
 from ccpp_env.trial import TrialResult, run_trial
 
 #: ``run_trial``'s keywords that say what is measured of a run, not what runs.
@@ -52,8 +52,6 @@ class RunSpec:
     options: tuple[tuple[str, Any], ...] = field(default=())
 
     def __post_init__(self) -> None:
-        if isinstance(self.map, str):
-            check_choice("map", self.map, MAP_NAMES)  # a text needs a MapSpec
         object.__setattr__(self, "map", MapSpec.of(self.map))
         object.__setattr__(self, "options", tuple(sorted(dict(self.options).items())))
         ModelConfig.from_options(  # validates every value, names the bad one

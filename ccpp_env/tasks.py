@@ -30,7 +30,7 @@ import numpy as np
 from ccpp_env.checks import check_int
 from ccpp_env.config import ModelConfig
 from ccpp_env.envs.config import ENV_FIELDS, MODEL_FIELDS, EnvConfig
-from ccpp_env.maps import MAP_ARGUMENTS, MAP_NAMES, GridMap, MapSpec
+from ccpp_env.maps import MAP_ARGUMENTS, GridMap, MapSpec
 from ccpp_env.runs import MEASURE_KEYWORDS, RunSpec
 from ccpp_env.trial import TrialResult
 
@@ -93,13 +93,6 @@ class Task:
         check_int("version", self.version, 0)
         if not isinstance(self.description, str) or not self.description.strip():
             raise ValueError(f"description={self.description!r} is not valid; give one line")
-        if isinstance(self.map, str) and self.map not in MAP_NAMES:
-            raise ValueError(
-                f"map={self.map!r} is not valid; choose one of {', '.join(MAP_NAMES)} "
-                "(another map: a MapSpec)"
-            )
-        if not isinstance(self.map, MapSpec | str):
-            raise TypeError(f"map={self.map!r} is not valid; give a MapSpec or a paper map's name")
         object.__setattr__(self, "map", MapSpec.of(self.map))
         wrong = sorted(set(self.model_options) & set(NOT_MODEL_OPTIONS))
         if wrong:

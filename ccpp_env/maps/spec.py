@@ -120,8 +120,24 @@ class MapSpec:
 
     @classmethod
     def of(cls, value: MapSpec | str) -> MapSpec:
-        """``value`` as a spec: a spec itself, or the name of a paper map."""
-        return value if isinstance(value, MapSpec) else cls(value)
+        """``value`` as a spec: a spec itself, or the name of a paper map.
+
+        What a ``Task`` and a ``RunSpec`` read their ``map`` with.
+
+        Raises:
+            ValueError: for a str that names no paper map (a map's text needs a MapSpec).
+            TypeError: for anything else.
+        """
+        if isinstance(value, MapSpec):
+            return value
+        if not isinstance(value, str):
+            raise TypeError(f"map={value!r} is not valid; give a MapSpec or a paper map's name")
+        if value not in MAP_NAMES:
+            raise ValueError(
+                f"map={value!r} is not valid; choose one of {', '.join(MAP_NAMES)} "
+                "(another map: a MapSpec)"
+            )
+        return cls(value)
 
 
 def _pairs(name: str, value: Any) -> tuple[tuple[str, Any], ...]:
