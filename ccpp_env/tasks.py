@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 
 from ccpp_env.checks import check_int
-from ccpp_env.config import ModelConfig
-from ccpp_env.envs.config import ENV_FIELDS, MODEL_FIELDS, EnvConfig
+from ccpp_env.config import MODEL_OPTIONS, ModelConfig
+from ccpp_env.envs.config import ENV_FIELDS, EnvConfig
 from ccpp_env.maps import MAP_ARGUMENTS, GridMap, MapSpec
 from ccpp_env.runs import MEASURE_KEYWORDS, RunSpec
 from ccpp_env.trial import TrialResult
@@ -101,7 +101,7 @@ class Task:
                 "return_mode are what is scored on it, n_agents and d_req are fields of the "
                 "task, and the env's start (env_options) sets the batteries"
             )
-        unknown = sorted(set(self.model_options) - set(MODEL_FIELDS))
+        unknown = sorted(set(self.model_options) - set(MODEL_OPTIONS))
         if unknown:
             raise TypeError(f"unknown model option(s) {', '.join(unknown)}")
         unknown = sorted(set(self.env_options) - set(ENV_FIELDS))

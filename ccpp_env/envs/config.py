@@ -110,8 +110,6 @@ class EnvConfig:
 
 
 ENV_FIELDS = tuple(f.name for f in dataclasses.fields(EnvConfig))
-#: The model's keywords of ``parallel_env``: ModelConfig's options (``MODEL_OPTIONS``).
-MODEL_FIELDS = MODEL_OPTIONS
 
 
 def split_env_arguments(
@@ -130,7 +128,7 @@ def split_env_arguments(
             f"initial_battery={kwargs['initial_battery']!r} is not an env argument: the env's "
             "start sets the batteries (start='paper': all full, start='staggered')"
         )
-    known = {*MAP_ARGUMENTS, *ENV_FIELDS, *MODEL_FIELDS, "env_config"}
+    known = {*MAP_ARGUMENTS, *ENV_FIELDS, *MODEL_OPTIONS, "env_config"}
     unknown = sorted(set(kwargs) - known)
     if unknown:
         raise TypeError(
@@ -147,5 +145,5 @@ def split_env_arguments(
     else:
         config = EnvConfig(**own)
     maps = {k: v for k, v in kwargs.items() if k in MAP_ARGUMENTS}
-    model = {"n_agents": 20, **{k: v for k, v in kwargs.items() if k in MODEL_FIELDS}}
+    model = {"n_agents": 20, **{k: v for k, v in kwargs.items() if k in MODEL_OPTIONS}}
     return config, maps, model
