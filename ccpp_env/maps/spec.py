@@ -188,8 +188,7 @@ def map_spec(
     for name, value in (("map_options", map_options), ("legend", legend)):
         if value is not None and not isinstance(value, Mapping):
             _refuse(name, value)
-    if map_str is not None and map_name is not None:
-        raise ValueError(f"map_name={map_name!r} and map_str were both given; give one of them")
+    _one_map(map_name, map_str)
     if isinstance(map_name, MapSpec):
         if map_options or legend is not None:
             raise ValueError("map_options and legend describe a map; a MapSpec holds its own")
@@ -198,6 +197,12 @@ def map_spec(
         raise ValueError("legend applies to map_str, not to a paper map")
     return MapSpec(map_name, map_str, _pairs("map_options", map_options or {}),
                    _pairs("legend", legend or {}))  # fmt: skip
+
+
+def _one_map(map_name: Any, map_str: str | None) -> None:
+    """Refuse a ``map_name`` beside a ``map_str`` (ValueError)."""
+    if map_str is not None and map_name is not None:
+        raise ValueError(f"map_name={map_name!r} and map_str were both given; give one of them")
 
 
 def resolve_map(
@@ -212,8 +217,7 @@ def resolve_map(
         ValueError, TypeError: as :func:`map_spec`; a GridMap takes no other map argument.
     """
     if isinstance(map_name, GridMap):
-        if map_str is not None:
-            raise ValueError(f"map_name={map_name!r} and map_str were both given; give one")
+        _one_map(map_name, map_str)
         if legend is not None:
             raise ValueError("legend applies to map_str, not to a GridMap")
         if map_options:
