@@ -398,9 +398,8 @@ class ModelConfig:
         """
         options = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         del options["controller_options"]
-        for unit in dict.fromkeys(registry.OPTION_OWNERS.values()):
-            assert unit.options is not None
-            options.update(dataclasses.asdict(self.options_of(unit.options)))
+        for owner in registry.OPTION_CLASSES:
+            options.update(dataclasses.asdict(self.options_of(owner)))
         return options
 
     @classmethod

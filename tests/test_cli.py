@@ -48,7 +48,7 @@ def run_parser():
 def field_docstrings():
     """Field -> docstring, read independently of the CLI from the source of ModelConfig and
     of every controller's options."""
-    owners = [ModelConfig, *(u.options for u in registry.CONTROLLERS if u.options)]
+    owners = [ModelConfig, *registry.OPTION_CLASSES]
     docs = {}
     for owner in owners:
         body = ast.parse(inspect.getsource(owner)).body[0].body
@@ -116,7 +116,7 @@ def test_map_options_reach_the_layout(capsys):
 def test_every_model_field_has_an_option_with_its_docstring_and_default(capsys):
     actions = {a.dest: a for a in run_parser()._actions}
     docs = field_docstrings()
-    owners = [ModelConfig, *dict.fromkeys(u.options for u in registry.OPTION_OWNERS.values())]
+    owners = [ModelConfig, *registry.OPTION_CLASSES]
     fields = [f for owner in owners for f in dataclasses.fields(owner)]
     fields = [f for f in fields if f.name != "controller_options"]  # given by their names
     assert {f.name for f in fields} == set(MODEL_OPTIONS) and "tours_margin" in MODEL_OPTIONS

@@ -91,9 +91,8 @@ def model_option_specs() -> tuple[OptionSpec, ...]:
     Docstrings are the string literals after each field; the choices of a ``str`` field are
     ``ccpp_env.config.CHOICES``.
     """
-    owners = [ModelConfig, *dict.fromkeys(u.options for u in registry.OPTION_OWNERS.values())]
     specs = []
-    for owner in owners:  # ModelConfig's fields, then each controller's options
+    for owner in (ModelConfig, *registry.OPTION_CLASSES):
         specs += _option_specs(owner)
     return tuple(spec for spec in specs if spec.name != "controller_options")
 

@@ -50,13 +50,15 @@ if len(_BY_CONSTANTS) < len(CONTROLLERS):
     raise TypeError("two controllers declare one constants class: the dispatch needs one each")
 
 
+#: The controllers' options classes (``Unit.options``), in the registry's order.
+OPTION_CLASSES: tuple[type, ...] = tuple(u.options for u in CONTROLLERS if u.options is not None)
 #: Each controller option (a field of a ``Unit.options``) and the unit that declares it.
 OPTION_OWNERS: dict[str, Unit] = {
     field.name: unit
     for unit in CONTROLLERS if unit.options is not None
     for field in dataclasses.fields(unit.options)
 }  # fmt: skip
-if len(OPTION_OWNERS) < sum(len(dataclasses.fields(u.options)) for u in CONTROLLERS if u.options):
+if len(OPTION_OWNERS) < sum(len(dataclasses.fields(options)) for options in OPTION_CLASSES):
     raise TypeError("two controllers declare an option of one name: name options after them")
 
 
